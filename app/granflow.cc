@@ -7,6 +7,7 @@
 #include "dpm_chute_scene.h"
 #include "intruder_scene.h"
 #include "dpm_plate_shear_scene.h"
+#include "dpm_split_bottom_scene.h"
 #include "scene_input.h"
 
 #include <deal.II/base/exceptions.h>
@@ -23,7 +24,7 @@ namespace
   {
     std::cout << "usage: granflow SCENE.prm|SCENE.json [--set \"Section/Entry=value\"]...\n"
                  "       granflow --print-parameters SCENE_NAME   (all entries, defaults)\n"
-                 "scenes: couette, split_bottom, chute, dpm_chute, dpm_plate_shear,\n"
+                 "scenes: couette, split_bottom, chute, dpm_chute, dpm_plate_shear, dpm_split_bottom,\n"
                  "        chute_intruders, plane_shear_intruders\n";
   }
 } // namespace
@@ -110,6 +111,13 @@ int main(int argc, char **argv)
           if (dealii::Utilities::MPI::n_mpi_processes(comm) > 1)
             throw InputError("the dpm_plate_shear scene runs on one rank");
           run_dpm_plate_shear(prm, file);
+        }
+      else if (scene == "dpm_split_bottom")
+        {
+          if (dealii::Utilities::MPI::n_mpi_processes(comm) > 1)
+            throw InputError("the dpm_split_bottom scene (a rotationally periodic wedge) runs on "
+                             "one rank");
+          run_dpm_split_bottom(prm, file);
         }
       return 0;
     }

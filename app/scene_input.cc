@@ -6,6 +6,7 @@
 #include "dpm_chute_scene.h"
 #include "intruder_scene.h"
 #include "dpm_plate_shear_scene.h"
+#include "dpm_split_bottom_scene.h"
 
 #include <deal.II/base/exceptions.h>
 #include <deal.II/base/parameter_handler.h>
@@ -39,7 +40,7 @@ namespace granflow
 
   const std::vector<std::string> &known_scenes()
   {
-    static const std::vector<std::string> scenes = {"couette", "split_bottom", "chute", "dpm_chute", "dpm_plate_shear",
+    static const std::vector<std::string> scenes = {"couette", "split_bottom", "chute", "dpm_chute", "dpm_plate_shear", "dpm_split_bottom",
                                                     "chute_intruders", "plane_shear_intruders"};
     return scenes;
   }
@@ -106,6 +107,8 @@ namespace granflow
       declare_plane_shear_intruders_parameters(prm);
     else if (scene == "dpm_plate_shear")
       declare_dpm_plate_shear_parameters(prm);
+    else if (scene == "dpm_split_bottom")
+      declare_dpm_split_bottom_parameters(prm);
   }
 
   void read_scene(dealii::ParameterHandler &prm, const std::string &file,

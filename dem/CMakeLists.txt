@@ -17,6 +17,7 @@ add_library(granflow_dem STATIC
   contact_law.cc
   neighbour_list.cc
   dem_system.cc
+  wedge_exchange.cc
   lammps_data.cc
   chute.cc
   intruder.cc
@@ -58,6 +59,12 @@ granflow_dem_setup_target(granflow_dem_chute)
 add_library(granflow_dem_plate STATIC rough_wall.cc plate_shear.cc particle_vtu.cc)
 target_link_libraries(granflow_dem_plate PUBLIC granflow_dem)
 granflow_dem_setup_target(granflow_dem_plate)
+
+# A periodic wedge of the split-bottom ring shear cell (chapter 6): rough
+# cylinders and split bottom of fixed particles, the outer part turning.
+add_library(granflow_dem_split_bottom STATIC split_bottom_wedge.cc)
+target_link_libraries(granflow_dem_split_bottom PUBLIC granflow_dem_plate)
+granflow_dem_setup_target(granflow_dem_split_bottom)
 
 # MPI domain decomposition on deal.II's ParticleHandler (one deal.II
 # translation unit; the core above stays free of deal.II headers).

@@ -3,6 +3,7 @@
 #include "dem/binary_io.h"
 
 #include <algorithm>
+#include <functional>
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -247,6 +248,65 @@ void DemSystem::set_group_velocity(unsigned int species, const Vec3 &velocity)
       }
 }
 
+void DemSystem::set_group_rotation(unsigned int species, double omega_z)
+{
+  if (!std::isfinite(omega_z))
+    throw std::invalid_argument("granflow::dem: a group rotation needs a finite rate");
+  GroupRotation *g = nullptr;
+  for (auto &r : group_rotations_)
+    if (r.species == species)
+      g = &r;
+  if (!g)
+    {
+      group_rotations_.push_back({species, 0, 0.0});
+      g = &group_rotations_.back();
+    }
+  g->omega_z = omega_z;
+  for (std::size_t i = 0; i < p_.size(); ++i)
+    if (p_.fixed[i] && p_.species[i] == species)
+      {
+        const Vec3 &x = p_.position[i];
+        p_.velocity[i] = {-omega_z * x.y, omega_z * x.x, 0.0};
+        p_.angular_velocity[i] = {0.0, 0.0, omega_z};
+      }
+  if (!needs_setup_)
+    collect_rotating(n_owned());
+}
+
+void DemSystem::collect_rotating(std::size_t n)
+{
+  rotating_index_.clear();
+  for (const auto &g : group_rotations_)
+    if (g.omega_z != 0.0)
+      for (std::size_t i = 0; i < n; ++i)
+        if (p_.fixed[i] && p_.species[i] == g.species)
+          rotating_index_.push_back(static_cast<std::uint32_t>(i));
+}
+
+double DemSystem::turn_rotating_groups(std::size_t n, double dt)
+{
+  double d2_max = 0.0;
+  if (rotating_index_.empty())
+    return d2_max;
+  for (const auto &g : group_rotations_)
+    {
+      if (g.omega_z == 0.0)
+        continue;
+      const double c = std::cos(g.omega_z * dt), sn = std::sin(g.omega_z * dt);
+      for (const std::uint32_t i : rotating_index_)
+        {
+          if (i >= n || p_.species[i] != g.species)
+            continue;
+          Vec3 &x = p_.position[i];
+          // Back to where the step started, then along the circle.
+          x = rotate_about_z(x - dt * p_.velocity[i], c, sn);
+          p_.velocity[i] = {-g.omega_z * x.y, g.omega_z * x.x, 0.0};
+          d2_max = std::max(d2_max, norm_squared(x - position_at_build_[i]));
+        }
+    }
+  return d2_max;
+}
+
 ParticleState &DemSystem::modify_particles()
 {
   needs_setup_ = true;
@@ -416,6 +476,9 @@ std::unique_ptr<DemSystem> DemSystem::gather_snapshot() const
 
 void DemSystem::setup()
 {
+  if (domain_.is_wedge() && !exchange_)
+    throw std::invalid_argument("granflow::dem: a wedge domain needs its images: "
+                                "set_exchange(std::make_shared<WedgeExchange>())");
   for (auto &h : wall_history_)
     h.resize(p_.size(), Vec3{});
   rebuild();
@@ -436,12 +499,16 @@ void DemSystem::rebuild_distributed()
       {
         const Vec3 &h = wall_history_[w][i];
         if (h.x != 0.0 || h.y != 0.0 || h.z != 0.0)
-          saved.push_back({p_.id[i], -1 - static_cast<std::int64_t>(w), h});
+          saved.push_back({p_.id[i], -1 - static_cast<std::int64_t>(w),
+                           spring_frame(h, p_.position[i], true)});
       }
-  const std::size_t n_own_saved = saved.size();
 
   for (std::size_t i = 0; i < n_own; ++i)
-    domain_.wrap(p_.position[i]);
+    {
+      domain_.wrap(p_.position[i]);
+      if (const int k = domain_.wedge_turns(p_.position[i]))
+        domain_.turn(p_.position[i], p_.velocity[i], p_.angular_velocity[i], k);
+    }
 
   double range = 0.0;
   for (double r : p_.radius)
@@ -462,40 +529,26 @@ void DemSystem::rebuild_distributed()
   exchange_->permuted(order);
 
   list_.build(p_, domain_, n_owned_);
+  attach_pair_history(saved);
 
+  // Wall springs of owned particles; the first record of a particle wins.
   std::unordered_map<std::int64_t, std::uint32_t> index_of;
-  index_of.reserve(2 * n_new);
-  for (std::size_t i = 0; i < n_new; ++i)
+  index_of.reserve(2 * n_owned_);
+  for (std::size_t i = 0; i < n_owned_; ++i)
     index_of.emplace(p_.id[i], static_cast<std::uint32_t>(i));
   for (auto &h : wall_history_)
     h.assign(n_new, Vec3{});
-  Vec3 *hist = list_.history();
-  for (std::size_t r = 0; r < saved.size(); ++r)
+  std::vector<std::uint8_t> filled(walls_.size() * n_owned_, 0);
+  for (const HistoryRecord &s : saved)
     {
-      const HistoryRecord &s = saved[r];
+      if (s.b >= 0)
+        continue;
+      const std::size_t w = static_cast<std::size_t>(-1 - s.b);
       const auto ia = index_of.find(s.a);
-      if (ia == index_of.end())
+      if (w >= walls_.size() || ia == index_of.end() || filled[w * n_owned_ + ia->second])
         continue;
-      if (s.b < 0)
-        {
-          const std::size_t w = static_cast<std::size_t>(-1 - s.b);
-          if (w < walls_.size() && ia->second < n_owned_)
-            wall_history_[w][ia->second] = s.xi;
-          continue;
-        }
-      const auto ib = index_of.find(s.b);
-      if (ib == index_of.end())
-        continue;
-      long k = list_.find(ia->second, ib->second);
-      Vec3 xi = s.xi;
-      if (k < 0 && (k = list_.find(ib->second, ia->second)) >= 0)
-        xi = -xi;
-      if (k < 0)
-        continue;
-      // A received copy only fills a spring this rank did not have.
-      if (r >= n_own_saved && (hist[k].x != 0.0 || hist[k].y != 0.0 || hist[k].z != 0.0))
-        continue;
-      hist[k] = xi;
+      filled[w * n_owned_ + ia->second] = 1;
+      wall_history_[w][ia->second] = spring_frame(s.xi, p_.position[ia->second], false);
     }
 
   finish_rebuild(n_owned_);
@@ -529,26 +582,7 @@ void DemSystem::rebuild()
     }
 
   list_.build(p_, domain_);
-
-  if (!saved.empty())
-    {
-      std::unordered_map<std::int64_t, std::uint32_t> index_of;
-      index_of.reserve(2 * n);
-      for (std::size_t i = 0; i < n; ++i)
-        index_of.emplace(p_.id[i], static_cast<std::uint32_t>(i));
-      Vec3 *hist = list_.history();
-      for (const auto &s : saved)
-        {
-          const auto ia = index_of.find(s.a), ib = index_of.find(s.b);
-          if (ia == index_of.end() || ib == index_of.end())
-            continue;
-          long k = list_.find(ia->second, ib->second);
-          if (k >= 0)
-            hist[k] = s.xi;
-          else if ((k = list_.find(ib->second, ia->second)) >= 0)
-            hist[k] = -s.xi;
-        }
-    }
+  attach_pair_history(saved);
 
   finish_rebuild(n);
 }
@@ -569,11 +603,71 @@ std::vector<HistoryRecord> DemSystem::saved_pair_history() const
   const std::uint32_t *off = list_.offsets();
   const std::uint32_t *ent = list_.entries();
   const Vec3 *hist = list_.history();
+  const auto &shift = list_.image_shifts();
   for (std::size_t i = 0; i < p_.size(); ++i)
     for (std::uint32_t k = off[i]; k < off[i + 1]; ++k)
       if (hist[k].x != 0.0 || hist[k].y != 0.0 || hist[k].z != 0.0)
-        saved.push_back({p_.id[i], p_.id[ent[k] & NeighbourList::index_mask], hist[k]});
+        {
+          const std::uint32_t j = ent[k] & NeighbourList::index_mask;
+          Vec3 xi = hist[k];
+          if (domain_.is_wedge())
+            xi = spring_frame(xi,
+                              0.5 * (p_.position[i] + p_.position[j] +
+                                     shift[ent[k] >> NeighbourList::index_bits]),
+                              true);
+          saved.push_back({p_.id[i], p_.id[j], xi});
+        }
   return saved;
+}
+
+Vec3 DemSystem::spring_frame(const Vec3 &xi, const Vec3 &m, bool to_local) const
+{
+  if (!domain_.is_wedge())
+    return xi;
+  // The contact's azimuth; a wedge keeps every particle off the axis.
+  const double r = std::hypot(m.x, m.y);
+  const double c = m.x / r, s = m.y / r;
+  return rotate_about_z(xi, c, to_local ? -s : s);
+}
+
+void DemSystem::attach_pair_history(const std::vector<HistoryRecord> &saved)
+{
+  if (saved.empty())
+    return;
+  // Unordered id pair -> spring as seen from the smaller id.
+  struct PairHash
+  {
+    std::size_t operator()(const std::pair<std::int64_t, std::int64_t> &k) const
+    {
+      return std::hash<std::int64_t>()(k.first * 0x9e3779b97f4a7c15ll ^ k.second);
+    }
+  };
+  std::unordered_map<std::pair<std::int64_t, std::int64_t>, Vec3, PairHash> spring;
+  spring.reserve(2 * saved.size());
+  for (const HistoryRecord &s : saved)
+    if (s.b >= 0)
+      spring.emplace(std::make_pair(std::min(s.a, s.b), std::max(s.a, s.b)),
+                     s.a < s.b ? s.xi : -s.xi);
+  const std::uint32_t *off = list_.offsets();
+  const std::uint32_t *ent = list_.entries();
+  Vec3 *hist = list_.history();
+  const auto &shift = list_.image_shifts();
+  for (std::size_t i = 0; i < p_.size(); ++i)
+    for (std::uint32_t k = off[i]; k < off[i + 1]; ++k)
+      {
+        const std::uint32_t j = ent[k] & NeighbourList::index_mask;
+        const std::int64_t a = p_.id[i], b = p_.id[j];
+        const auto it = spring.find(std::make_pair(std::min(a, b), std::max(a, b)));
+        if (it == spring.end())
+          continue;
+        const Vec3 xi = a < b ? it->second : -it->second;
+        hist[k] = domain_.is_wedge()
+                    ? spring_frame(xi,
+                                   0.5 * (p_.position[i] + p_.position[j] +
+                                          shift[ent[k] >> NeighbourList::index_bits]),
+                                   false)
+                    : xi;
+      }
 }
 
 void DemSystem::finish_rebuild(std::size_t n_integrated)
@@ -596,6 +690,7 @@ void DemSystem::finish_rebuild(std::size_t n_integrated)
         }
     }
 
+  collect_rotating(n_integrated);
   position_at_build_ = p_.position;
   ++n_rebuilds_;
   locate_tethered_and_tracked();
@@ -651,7 +746,10 @@ void DemSystem::compute_forces(double dt_history)
             {
               std::ostringstream s;
               s << "overlap " << delta << " with particle id " << p_.id[j] << " exceeds "
-                << max_frac << " of the smaller radius " << std::min(ri, rj);
+                << max_frac << " of the smaller radius " << std::min(ri, rj) << " (at ("
+                << xi.x << ", " << xi.y << ", " << xi.z << ") and (" << x[j].x << ", "
+                << x[j].y << ", " << x[j].z << ")" << (fix[j] ? ", the second fixed" : "")
+                << ")";
               blow_up(static_cast<std::uint32_t>(i), s.str());
             }
           const Vec3 nrm = (1.0 / r) * d;
@@ -797,6 +895,8 @@ void DemSystem::step_distributed()
         d2_max = d2 > d2_max || d2 != d2 ? d2 : d2_max; // keeps a NaN
       }
   }
+  if (!rotating_index_.empty())
+    d2_max = std::max(d2_max, turn_rotating_groups(n, dt));
   // The ghost update comes first and carries each rank's largest
   // displacement: on two ranks that is the global maximum, and the rebuild
   // decision costs no synchronisation of its own (on more ranks, or when a
@@ -864,6 +964,8 @@ void DemSystem::step()
         const double d2 = norm_squared(x[i] - x0[i]);
         rebuild_needed |= !(d2 <= limit2); // NaN counts as "moved"
       }
+    if (!rotating_index_.empty())
+      rebuild_needed |= !(turn_rotating_groups(n, dt) <= limit2);
     if (rebuild_needed)
       rebuild();
   }
@@ -997,6 +1099,8 @@ void DemSystem::save(BinaryWriter &out) const
       out.vector(wall_history_[w]);
       out.vector(wall_candidates_[w]);
     }
+  out.tag("ROTATION");
+  out.vector(group_rotations_);
   out.tag("TETHERS ");
   out.vector(tethers_);
   out.vector(tracked_ids_);
@@ -1068,6 +1172,8 @@ DemSystem DemSystem::load(BinaryReader &in)
         if (i >= n)
           in.fail("wall candidate out of range");
     }
+  in.tag("ROTATION");
+  in.vector(sys.group_rotations_);
   in.tag("TETHERS ");
   in.vector(sys.tethers_);
   in.vector(sys.tracked_ids_);
@@ -1101,6 +1207,8 @@ DemSystem DemSystem::load(BinaryReader &in)
     in.fail("a parallel checkpoint must hold a set-up system");
   if (!sys.needs_setup_ && !sys.loaded_parallel_)
     sys.locate_tethered_and_tracked();
+  if (!sys.needs_setup_)
+    sys.collect_rotating(sys.loaded_parallel_ ? sys.n_owned_ : n);
   return sys;
 }
 } // namespace granflow::dem

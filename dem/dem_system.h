@@ -151,6 +151,13 @@ public:
   /// the set-up, list and history; the usual skin check triggers rebuilds.
   void set_group_velocity(unsigned int species, const Vec3 &velocity);
 
+  /// Prescribed rigid rotation of a group of fixed particles about the z
+  /// axis (a turning rough bottom or cylinder): every fixed particle of
+  /// `species` moves on its circle at angular velocity `omega_z`, with
+  /// velocity omega_z e_z x x and spin omega_z e_z, from the next drift on.
+  /// 0 stops the group. Exact on the circle (no drift outwards).
+  void set_group_rotation(unsigned int species, double omega_z);
+
   const ParticleState &particles() const { return p_; }
   /// Write access; the next step() re-runs setup(). Contact history is kept
   /// while the number of particles is unchanged.
@@ -186,6 +193,19 @@ private:
   /// v += hdt F/m, w += hdt T/I for the first n particles (the closing
   /// half-step of velocity Verlet, serial and distributed).
   void half_kick(std::size_t n, double hdt);
+  /// Moves the rotating groups' particles among the first n from where the
+  /// drift put them (x + dt v) onto their circles; returns the largest
+  /// squared displacement since the last rebuild among them.
+  double turn_rotating_groups(std::size_t n, double dt);
+  /// rotating_index_ from the first n particles.
+  void collect_rotating(std::size_t n);
+  /// Re-attaches the saved springs to the new list by id pair: the first
+  /// record of a pair wins (this rank's own come first). On a wedge the
+  /// records are in the local frame of the contact (see saved_pair_history).
+  void attach_pair_history(const std::vector<HistoryRecord> &saved);
+  /// On a wedge: a spring at point m turned into (to_local) or out of the
+  /// local (r, theta, z) frame of m; identity otherwise.
+  Vec3 spring_frame(const Vec3 &xi, const Vec3 &m, bool to_local) const;
   void step_distributed();
   void compute_forces(double dt_history);
   void locate_tethered_and_tracked();
@@ -214,6 +234,14 @@ private:
   std::vector<Vec3> position_at_build_;
   std::vector<VerticalTether> tethers_;
   std::vector<std::uint32_t> tether_index_;
+  struct GroupRotation
+  {
+    std::uint32_t species = 0;
+    std::uint32_t padding_ = 0; ///< explicit, zero: written as bytes to checkpoints
+    double omega_z = 0.0;
+  };
+  std::vector<GroupRotation> group_rotations_;
+  std::vector<std::uint32_t> rotating_index_; // their particles among the integrated ones
   std::vector<std::int64_t> tracked_ids_;
   std::vector<std::uint32_t> tracked_index_;
   std::vector<ContactSummary> tracked_summary_;

@@ -36,6 +36,42 @@ std::size_t ParticleState::n_free() const
   return n;
 }
 
+void ParticleState::truncate(std::size_t n)
+{
+  if (n > size())
+    throw std::logic_error("granflow::dem: truncate beyond the particle count");
+  position.resize(n);
+  velocity.resize(n);
+  angular_velocity.resize(n);
+  force.resize(n);
+  torque.resize(n);
+  radius.resize(n);
+  mass.resize(n);
+  inverse_mass.resize(n);
+  inverse_inertia.resize(n);
+  species.resize(n);
+  fixed.resize(n);
+  id.resize(n);
+}
+
+void ParticleState::append_copy(std::size_t i)
+{
+  // Copies first: push_back may reallocate the vector that holds the source.
+  const Vec3 x = position[i], v = velocity[i], w = angular_velocity[i];
+  position.push_back(x);
+  velocity.push_back(v);
+  angular_velocity.push_back(w);
+  force.push_back({});
+  torque.push_back({});
+  radius.push_back(radius[i]);
+  mass.push_back(mass[i]);
+  inverse_mass.push_back(inverse_mass[i]);
+  inverse_inertia.push_back(inverse_inertia[i]);
+  species.push_back(species[i]);
+  fixed.push_back(fixed[i]);
+  id.push_back(id[i]);
+}
+
 namespace
 {
 template <typename T>

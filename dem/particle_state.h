@@ -50,6 +50,11 @@ struct ParticleState
 
   std::size_t n_free() const;
 
+  /// Keeps the first n particles.
+  void truncate(std::size_t n);
+  /// Appends a copy of particle i (same id: a ghost image of it).
+  void append_copy(std::size_t i);
+
   /// Applies `new_to_old` (new index -> old index) to every per-particle array.
   void permute(const std::vector<std::uint32_t> &new_to_old);
 };

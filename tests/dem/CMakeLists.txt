@@ -14,7 +14,8 @@ add_executable(granflow_dem_tests
   test_power_voronoi.cc
   test_intruder.cc
   test_checkpoint.cc
-  test_intruder_monitor.cc)
+  test_intruder_monitor.cc
+  test_wedge.cc)
 target_link_libraries(granflow_dem_tests PRIVATE granflow_dem_scene GTest::gtest_main)
 granflow_dem_setup_target(granflow_dem_tests)
 target_compile_definitions(granflow_dem_tests PRIVATE
@@ -51,3 +52,13 @@ granflow_dem_setup_target(granflow_dem_cg_tests)
 target_compile_definitions(granflow_dem_cg_tests PRIVATE
   GRANFLOW_PEER_CHUTE_DIR="${GRANFLOW_PEER_CHUTE_DIR}")
 gtest_discover_tests(granflow_dem_cg_tests TEST_PREFIX "dem.cg." DISCOVERY_TIMEOUT 60)
+
+# The split-bottom wedge through `granflow` (small cell, ~10 s): physics of
+# the top layer, a checkpointed and restarted run equal to the uninterrupted
+# one byte for byte, and the narrow-wedge refusal.
+add_test(NAME dem.split_bottom_wedge_scene
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/split_bottom_wedge_scene.py
+          $<TARGET_FILE:granflow> ${PROJECT_SOURCE_DIR}/scenes/dpm_split_bottom.prm
+          ${CMAKE_CURRENT_BINARY_DIR}/split_bottom_wedge)
+set_tests_properties(dem.split_bottom_wedge_scene PROPERTIES TIMEOUT 300
+  PASS_REGULAR_EXPRESSION "split-bottom wedge scene checks passed")

@@ -1,0 +1,263 @@
+#include "dpm_split_bottom_scene.h"
+
+#include "continuum/shear_band_fit.h"
+#include "dem/particle_vtu.h"
+#include "dem/split_bottom_wedge.h"
+
+#include <deal.II/base/parameter_handler.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <random>
+#include <stdexcept>
+
+namespace granflow
+{
+  using namespace dealii::Patterns;
+
+  void declare_dpm_split_bottom_parameters(dealii::ParameterHandler &prm)
+  {
+    // Chute units (d_b = 1, a mean particle has mass 1, g = 1) by default;
+    // Double() patterns so that range errors get a named message from
+    // dem::validate instead of a pattern mismatch.
+    prm.enter_subsection("Particles");
+    prm.declare_entry("Diameter", "1", Double(), "Mean bulk diameter d_b");
+    prm.declare_entry("Polydispersity", "0.1", Double(),
+                      "p: diameters uniform in d_b (1 - p, 1 + p)");
+    prm.declare_entry("Density", "0", Double(), "Mass per volume; 0: a mean particle has mass 1");
+    prm.declare_entry("Rough diameter ratio", "1.7", Double(),
+                      "Diameter of the bottom's and cylinders' random monolayer particles / d_b");
+    prm.declare_entry("Insertion packing fraction", "0.3", Double(),
+                      "Loose random insertion before settling");
+    prm.declare_entry("Settled packing fraction", "0.6", Double(),
+                      "Assumed to turn the Fill height into a particle number");
+    prm.declare_entry("Seed", "1", Integer(0), "Random insertion and rough layers");
+    prm.declare_entry("Settling steps", "30000", Integer(1),
+                      "Everything at rest, gravity on; then the outer part turns");
+    prm.declare_entry("Steps", "200000", Integer(0), "Shear steps after settling");
+    prm.declare_entry("Time step", "0", Double(), "0: t_c / 50");
+    prm.declare_entry("Skin", "0.2", Double(), "Verlet-list skin");
+    prm.declare_entry("Max overlap fraction", "0.1", Double(),
+                      "Overlap / radius beyond which a step counts as blown up");
+    prm.declare_entry("Restart from", "", Anything(),
+                      "Continue this checkpoint (relative to the scene file): cell, parameters "
+                      "and statistics come from it; only Steps may be raised");
+    prm.leave_subsection();
+
+    prm.enter_subsection("Contact");
+    prm.declare_entry("Contact duration", "0.005", Double(), "t_c");
+    prm.declare_entry("Restitution", "0.1", Double(), "e in (0, 1]");
+    prm.declare_entry("Friction", "0.5", Double(), "Coulomb mu (every pair)");
+    prm.declare_entry("kt over kn", "0.285714285714", Double());
+    prm.declare_entry("gammat over gamman", "0.285714285714", Double());
+    prm.declare_entry("Rolling friction", "0", Double(),
+                      "mu_r of the constant directional torque model (0: off)");
+    prm.leave_subsection();
+
+    prm.enter_subsection("Cell");
+    prm.declare_entry("Inner radius", "12", Double(), "R_i (fixed inner cylinder)");
+    prm.declare_entry("Split radius", "30", Double(), "R_s: the bottom turns for r >= R_s");
+    prm.declare_entry("Outer radius", "39", Double(), "R_o (turning outer cylinder)");
+    prm.declare_entry("Fill height", "7.2", Double(), "H");
+    prm.declare_entry("Wedge angle", "22.5", Double(),
+                      "Degrees of the ring simulated (rotationally periodic)");
+    prm.declare_entry("Omega", "0.002", Double(),
+                      "Angular velocity of the outer bottom and cylinder (rad per time unit)");
+    prm.declare_entry("Gravity", "1", Double(), "|g|, along -z");
+    prm.leave_subsection();
+
+    prm.enter_subsection("Measurements");
+    prm.declare_entry("Start step", "50000", Integer(0),
+                      "First sampled shear step (the band needs a strain of order one)");
+    prm.declare_entry("Sample interval", "100", Integer(1));
+    prm.declare_entry("Radial bin width", "1", Double());
+    prm.declare_entry("Height bin width", "1", Double());
+    prm.declare_entry("Top layer", "1.5", Double(),
+                      "Thickness of the top layer below the settled surface");
+    prm.leave_subsection();
+
+    prm.enter_subsection("Checkpoint");
+    prm.declare_entry("File", "checkpoint.bin", Anything(),
+                      "Relative to the output directory; written atomically, so a crash or "
+                      "blow-up leaves the last one intact");
+    prm.declare_entry("Every", "0", Integer(0), "Steps between checkpoints (0: none)");
+    prm.leave_subsection();
+
+    prm.enter_subsection("Output");
+    prm.declare_entry("Directory", "output/dpm_split_bottom");
+    prm.declare_entry("Progress every", "10000", Integer(0), "Steps between progress lines");
+    prm.leave_subsection();
+  }
+
+  namespace
+  {
+    /// The owned particles only (the wedge's ghost images are left out).
+    dem::ParticleState owned_particles(const dem::DemSystem &system)
+    {
+      dem::ParticleState p = system.particles();
+      p.truncate(system.n_owned());
+      return p;
+    }
+
+    /// Erf fit of the top layer's profile, with 95 % intervals of R_c and W
+    /// from refits of profiles drawn within each bin's interval (parametric
+    /// bootstrap, 400 draws, normal bins).
+    void write_band_fit(const std::string &path, const std::vector<dem::OmegaBin> &top,
+                        double surface, std::ostream &log)
+    {
+      std::vector<double> r, omega, sd;
+      for (const auto &b : top)
+        if (b.omega.count() > 0 && std::isfinite(b.omega.mean()))
+          {
+            r.push_back(b.r);
+            omega.push_back(b.omega.mean());
+            const double ci = b.omega.ci95();
+            sd.push_back(std::isfinite(ci) ? ci / 1.96 : 0.0);
+          }
+      // Noisy bins near 0 and 1 carry no information in erfinv space.
+      const double band = 0.05;
+      const ShearBandFit fit = fit_shear_band(r, omega, band);
+      std::mt19937_64 rng(12345);
+      std::normal_distribution<double> normal(0.0, 1.0);
+      double sc = 0, sc2 = 0, sw = 0, sw2 = 0;
+      unsigned int n = 0;
+      for (int k = 0; k < 400 && fit.valid; ++k)
+        {
+          std::vector<double> o(omega);
+          for (std::size_t i = 0; i < o.size(); ++i)
+            o[i] += sd[i] * normal(rng);
+          const ShearBandFit f = fit_shear_band(r, o, band);
+          if (!f.valid)
+            continue;
+          sc += f.centre, sc2 += f.centre * f.centre, sw += f.width, sw2 += f.width * f.width;
+          ++n;
+        }
+      auto ci = [n](double s, double s2) {
+        return n > 1 ? 1.96 * std::sqrt(std::max(0.0, (s2 - s * s / n) / (n - 1))) : NAN;
+      };
+      std::ofstream out(path);
+      out << "quantity,value,ci95\n" << std::setprecision(8);
+      out << "R_c_top," << fit.centre << ',' << ci(sc, sc2) << '\n';
+      out << "W_top," << fit.width << ',' << ci(sw, sw2) << '\n';
+      out << "residual_rms," << fit.residual_symmetric << ",\n";
+      out << "n_points," << fit.n_points << ",\n";
+      out << "surface_height," << surface << ",\n";
+      if (fit.valid)
+        log << "split-bottom wedge: top layer erf fit R_c = " << fit.centre << " +- "
+            << ci(sc, sc2) << ", W = " << fit.width << " +- " << ci(sw, sw2)
+            << " (rms residual " << fit.residual_symmetric << ", " << fit.n_points
+            << " bins)" << std::endl;
+      else
+        log << "split-bottom wedge: too few bins inside (0.05, 0.95) for an erf fit"
+            << std::endl;
+    }
+  } // namespace
+
+  void run_dpm_split_bottom(dealii::ParameterHandler &prm, const std::string &scene_file)
+  {
+    namespace fs = std::filesystem;
+    const fs::path                     base = fs::path(scene_file).parent_path();
+    dem::SplitBottomWedgeParameters    q;
+    dem::SplitBottomWedgeRunOptions    o;
+    prm.enter_subsection("Particles");
+    q.diameter                   = prm.get_double("Diameter");
+    q.polydispersity             = prm.get_double("Polydispersity");
+    q.density                    = prm.get_double("Density");
+    q.rough_diameter_ratio       = prm.get_double("Rough diameter ratio");
+    q.insertion_packing_fraction = prm.get_double("Insertion packing fraction");
+    q.settled_packing_fraction   = prm.get_double("Settled packing fraction");
+    q.seed                       = prm.get_integer("Seed");
+    o.settling_steps             = prm.get_integer("Settling steps");
+    o.shear_steps                = prm.get_integer("Steps");
+    q.time_step                  = prm.get_double("Time step");
+    q.skin                       = prm.get_double("Skin");
+    q.max_overlap_fraction       = prm.get_double("Max overlap fraction");
+    std::string restart_from     = prm.get("Restart from");
+    if (!restart_from.empty() && !fs::path(restart_from).is_absolute())
+      restart_from = (base / restart_from).lexically_normal().string();
+    prm.leave_subsection();
+    prm.enter_subsection("Contact");
+    q.contact_duration   = prm.get_double("Contact duration");
+    q.restitution        = prm.get_double("Restitution");
+    q.mu                 = prm.get_double("Friction");
+    q.kt_over_kn         = prm.get_double("kt over kn");
+    q.gammat_over_gamman = prm.get_double("gammat over gamman");
+    q.rolling_friction   = prm.get_double("Rolling friction");
+    prm.leave_subsection();
+    prm.enter_subsection("Cell");
+    q.inner_radius = prm.get_double("Inner radius");
+    q.split_radius = prm.get_double("Split radius");
+    q.outer_radius = prm.get_double("Outer radius");
+    q.fill_height  = prm.get_double("Fill height");
+    q.wedge_angle  = prm.get_double("Wedge angle");
+    q.omega        = prm.get_double("Omega");
+    q.gravity      = prm.get_double("Gravity");
+    prm.leave_subsection();
+    prm.enter_subsection("Measurements");
+    o.start_step       = prm.get_integer("Start step");
+    o.sample_interval  = prm.get_integer("Sample interval");
+    o.radial_bin_width = prm.get_double("Radial bin width");
+    o.height_bin_width = prm.get_double("Height bin width");
+    o.top_layer        = prm.get_double("Top layer");
+    prm.leave_subsection();
+    prm.enter_subsection("Output");
+    const std::string   dir            = prm.get("Directory");
+    const std::uint64_t progress_every = prm.get_integer("Progress every");
+    prm.leave_subsection();
+    prm.enter_subsection("Checkpoint");
+    const std::uint64_t checkpoint_every = prm.get_integer("Every");
+    const std::string   checkpoint_path  = (fs::path(dir) / prm.get("File")).string();
+    prm.leave_subsection();
+    if (o.start_step >= o.shear_steps && o.shear_steps > 0)
+      throw std::invalid_argument("Measurements/Start step must be below Particles/Steps");
+
+    fs::create_directories(dir);
+    std::unique_ptr<dem::SplitBottomWedge> cell;
+    if (!restart_from.empty())
+      {
+        cell = dem::SplitBottomWedge::read_checkpoint(restart_from, o.shear_steps);
+        std::cout << "split-bottom wedge: restarted from " << restart_from << " at step "
+                  << cell->steps_done() << std::endl;
+      }
+    else
+      cell = std::make_unique<dem::SplitBottomWedge>(q, o);
+    const auto &cq = cell->parameters();
+    std::cout << "split-bottom wedge: " << cq.wedge_angle << " deg of the ring, R_i = "
+              << cq.inner_radius << ", R_s = " << cq.split_radius << ", R_o = "
+              << cq.outer_radius << ", H = " << cq.fill_height << ", Omega = " << cq.omega
+              << "; " << cell->n_bulk() << " bulk particles, "
+              << cell->system().n_owned() - cell->n_bulk() << " wall particles, dt = "
+              << cell->system().settings().time_step << std::endl;
+    while (cell->steps_done() < cell->total_steps())
+      {
+        const std::uint64_t next =
+          checkpoint_every > 0 ?
+            std::min(cell->total_steps(),
+                     (cell->steps_done() / checkpoint_every + 1) * checkpoint_every) :
+            cell->total_steps();
+        cell->advance(next, &std::cout, progress_every);
+        if (checkpoint_every > 0)
+          cell->write_checkpoint(checkpoint_path);
+      }
+    dem::write_particles_vtu(dir + "/particles_final.vtu", owned_particles(cell->system()));
+    {
+      std::ofstream out(dir + "/top_omega.csv");
+      dem::write_omega_profile(out, cell->top_profile(), false);
+    }
+    {
+      std::ofstream out(dir + "/omega_profiles.csv");
+      dem::write_omega_profile(out, cell->profile(), true);
+    }
+    write_band_fit(dir + "/band_fit.csv", cell->top_profile(), cell->surface_height(),
+                   std::cout);
+    std::cout << "split-bottom wedge: " << cell->n_samples() << " samples, surface at z = "
+              << cell->surface_height() << ", " << cell->wall_seconds()
+              << " s of stepping; results in " << dir
+              << "/ (top_omega.csv, omega_profiles.csv, band_fit.csv, particles_final.vtu)"
+              << std::endl;
+  }
+} // namespace granflow

@@ -1,0 +1,161 @@
+// A periodic wedge of the split-bottom ring shear cell (SPEC.md 4.2,
+// dissertation chapter 6) with the DPM, in chute units (d_b = 1,
+// rho_p = 6/pi, g = 1).
+//
+// Geometry (z up, the bottom's rough-layer centres at z = 0, the ring's axis
+// at x = y = 0), azimuths 0 <= theta < wedge angle, rotationally periodic
+// (Domain::wedge_angle, WedgeExchange):
+//   bottom: a random monolayer (random sequential addition, MercuryDPM's
+//           disordered rough bottom) of diameter f d_b (f = 1.7) with centres
+//           at z = 0 between R_i and R_o (none closer than r_f + 0.1 d_b to
+//           R_s: the two parts pass each other with a clearance of 0.2 d_b),
+//           on a frictionless flat floor through its centres (z = 0); the
+//           part at r < R_s is at rest, the part at r >= R_s turns at Omega
+//           about the axis;
+//   walls:  the same monolayer on the cylinders, closed behind by a lattice
+//           of d_b particles whose near surface is r_f/2 behind it (as the
+//           plate shear cell's backing, plate_shear.h), centres on r = R_i
+//           (at rest) and r = R_o (turning at Omega with the outer bottom),
+//           up to a little above the fill;
+//   bulk:   N polydisperse spheres (diameters uniform in d_b (1 +- p)),
+//           N from the fill height H at an assumed settled packing fraction,
+//           inserted at random without overlaps, then settled under gravity
+//           with everything at rest before the outer part starts to turn.
+// Every pair has the constants of two mean bulk particles (t_c, e, mu), as in
+// the plate shear cell; the turning wall particles move on exact circles
+// (DemSystem::set_group_rotation).
+//
+// Measured: omega(r, z) = <u_theta> / (Omega r) in r-z bins (sample means of
+// the bin's particles, batch-means 95 % intervals), and in the top layer
+// (particles less than `top_layer` below the settled surface), the profile
+// the experiments and the continuum's band fits use.
+#ifndef GRANFLOW_DEM_SPLIT_BOTTOM_WEDGE_H
+#define GRANFLOW_DEM_SPLIT_BOTTOM_WEDGE_H
+
+#include "dem/dem_system.h"
+#include "dem/statistics.h"
+
+#include <cstdint>
+#include <memory>
+#include <ostream>
+#include <string>
+#include <vector>
+
+namespace granflow::dem
+{
+struct SplitBottomWedgeParameters
+{
+  double inner_radius = 12.0; ///< R_i (rough-layer centres)
+  double split_radius = 30.0; ///< R_s
+  double outer_radius = 39.0; ///< R_o
+  double fill_height = 7.2;   ///< H above the bottom's centre plane
+  /// Settled packing fraction assumed to turn H into a particle number.
+  double settled_packing_fraction = 0.6;
+  double wedge_angle = 22.5;  ///< degrees
+  double omega = 2e-3;        ///< Omega of the outer bottom and cylinder (rad per time unit)
+
+  double diameter = 1.0;
+  double polydispersity = 0.1;
+  double density = 0.0; ///< 0: a mean particle has mass 1 (6/pi)
+  double rough_diameter_ratio = 1.7;
+  double insertion_packing_fraction = 0.3;
+  std::uint64_t seed = 1;
+
+  double contact_duration = 0.005;
+  double restitution = 0.1;
+  double mu = 0.5;
+  double kt_over_kn = 2.0 / 7.0;
+  double gammat_over_gamman = 2.0 / 7.0;
+  double rolling_friction = 0.0;
+  double time_step = 0.0; ///< 0: t_c / 50
+  double skin = 0.2;
+  double max_overlap_fraction = 0.1;
+  double gravity = 1.0;
+};
+
+/// Throws std::invalid_argument naming the offending parameter.
+void validate(const SplitBottomWedgeParameters &parameters);
+
+struct SplitBottomWedgeRunOptions
+{
+  std::uint64_t settling_steps = 30000;
+  std::uint64_t shear_steps = 200000;
+  /// First sampled shear step (the band takes a strain of order one to form).
+  std::uint64_t start_step = 50000;
+  std::uint64_t sample_interval = 100;
+  double radial_bin_width = 1.0;
+  double height_bin_width = 1.0;
+  /// Thickness of the top layer below the settled surface.
+  double top_layer = 1.5;
+};
+
+/// Per radial bin (and height bin): sample means of u_theta / (Omega r).
+struct OmegaBin
+{
+  double r = 0.0, z = 0.0;
+  BatchMeans omega;
+  double particles_per_sample = 0.0;
+};
+
+class SplitBottomWedge
+{
+public:
+  static constexpr unsigned int bulk_species = 0, resting_species = 1, turning_species = 2;
+
+  SplitBottomWedge(const SplitBottomWedgeParameters &parameters,
+                   const SplitBottomWedgeRunOptions &options);
+
+  /// Advances to step `until` (settling steps first, then shear steps),
+  /// sampling from the shear phase's start step on; progress lines every
+  /// `progress_every` steps if `progress` is set.
+  void advance(std::uint64_t until, std::ostream *progress = nullptr,
+               std::uint64_t progress_every = 10000);
+  std::uint64_t steps_done() const { return k_; }
+  std::uint64_t total_steps() const { return o_.settling_steps + o_.shear_steps; }
+
+  const DemSystem &system() const { return *system_; }
+  const SplitBottomWedgeParameters &parameters() const { return q_; }
+  const SplitBottomWedgeRunOptions &options() const { return o_; }
+  std::size_t n_bulk() const { return n_bulk_; }
+  /// Surface height of the settled bed (mean of the highest 5 % of bulk
+  /// centres per radial bin, plus a radius); NaN before settling ends.
+  double surface_height() const { return surface_; }
+  std::uint64_t n_samples() const { return n_samples_; }
+  /// omega(r) of the top layer and omega(r, z) (radial bins within each
+  /// height bin, lowest first).
+  const std::vector<OmegaBin> &top_profile() const { return top_; }
+  const std::vector<OmegaBin> &profile() const { return bins_; }
+  unsigned int n_radial_bins() const { return n_r_; }
+  double wall_seconds() const { return wall_seconds_; }
+
+  /// Atomic checkpoint (checkpoint.h) of the system, the run's counters and
+  /// the accumulators; a restored run continues the identical trajectory.
+  void write_checkpoint(const std::string &path) const;
+  /// `shear_steps` may exceed the checkpointed run's.
+  static std::unique_ptr<SplitBottomWedge> read_checkpoint(const std::string &path,
+                                                           std::uint64_t shear_steps);
+
+private:
+  SplitBottomWedge() = default;
+  void build();
+  void finish_settling();
+  void sample();
+
+  SplitBottomWedgeParameters q_;
+  SplitBottomWedgeRunOptions o_;
+  std::unique_ptr<DemSystem> system_;
+  std::size_t n_bulk_ = 0;
+  double surface_ = 0.0;
+  unsigned int n_r_ = 0, n_z_ = 0;
+  std::vector<OmegaBin> top_, bins_;
+  std::vector<double> top_count_, bin_count_;
+  std::uint64_t k_ = 0, n_samples_ = 0;
+  double wall_seconds_ = 0.0;
+};
+
+/// top_omega.csv / omega_profiles.csv: r,z,omega,ci95,particles_per_sample,n_samples
+/// (z empty for the top layer's profile).
+void write_omega_profile(std::ostream &out, const std::vector<OmegaBin> &bins, bool with_z);
+} // namespace granflow::dem
+
+#endif

@@ -1,0 +1,77 @@
+#!/usr/bin/python3
+"""The split-bottom wedge (scene dpm_split_bottom) through `granflow`, on a
+small cell: (1) the top layer turns with the outer part next to the outer
+wall and rests next to the inner one, and omega(r) rises across the split;
+(2) a run checkpointed half-way and restarted gives the same profiles, byte
+for byte, as the uninterrupted one (the wedge's ghost images, the turning
+walls and the accumulators all come back); (3) a wedge too narrow at the
+inner wall is refused with a message that names the remedy.
+
+usage: split_bottom_wedge_scene.py GRANFLOW SCENE OUTDIR"""
+import csv
+import os
+import subprocess
+import sys
+
+granflow, scene, out = sys.argv[1:4]
+small = ["--set", "Cell/Split radius=16", "--set", "Cell/Outer radius=20",
+         "--set", "Cell/Fill height=4", "--set", "Cell/Omega=0.02",
+         "--set", "Particles/Settling steps=50000", "--set", "Measurements/Start step=10000",
+         "--set", "Measurements/Sample interval=100", "--set", "Output/Progress every=0"]
+
+
+def run(args, expect_ok=True):
+    r = subprocess.run([granflow, scene] + small + args, capture_output=True, text=True)
+    if expect_ok and r.returncode != 0:
+        sys.exit("granflow failed:\n" + r.stdout + r.stderr)
+    return r
+
+
+def read(path):
+    with open(path) as f:
+        return list(csv.DictReader(f))
+
+
+straight = os.path.join(out, "straight")
+split = os.path.join(out, "split")
+run(["--set", "Particles/Steps=40000", "--set", "Checkpoint/Every=0",
+     "--set", "Output/Directory=" + straight])
+# Stops (and checkpoints) half-way through the shear phase: step 65000.
+run(["--set", "Particles/Steps=15000", "--set", "Checkpoint/Every=65000",
+     "--set", "Output/Directory=" + split])
+r = run(["--set", "Particles/Steps=40000", "--set", "Checkpoint/Every=0",
+         "--set", "Particles/Restart from=" + os.path.join(split, "checkpoint.bin"),
+         "--set", "Output/Directory=" + split])
+failures = []
+if "at step 65000" not in r.stdout:
+    failures.append("the restart did not start from step 65000:\n" + r.stdout[:500])
+for name in ("top_omega.csv", "omega_profiles.csv"):
+    a = open(os.path.join(straight, name)).read()
+    b = open(os.path.join(split, name)).read()
+    if a != b:
+        failures.append(f"{name}: restarted run differs from the uninterrupted one")
+
+top = read(os.path.join(straight, "top_omega.csv"))
+top = [row for row in top if float(row["particles_per_sample"]) > 0.5]
+r_in, w_in = float(top[0]["r"]), float(top[0]["omega"])
+r_out, w_out = float(top[-1]["r"]), float(top[-1]["omega"])
+print(f"top layer: omega({r_in}) = {w_in:.3f}, omega({r_out}) = {w_out:.3f}")
+# The inner wall and bottom rest, the outer ones turn: 0.3 and 0.6 leave room
+# for the noise of a short run (CIs ~0.1) and the wall slip of a rough wall.
+if not w_in < 0.3:
+    failures.append(f"top layer next to the inner wall turns: omega = {w_in}")
+if not w_out > 0.6:
+    failures.append(f"top layer next to the outer wall lags: omega = {w_out}")
+inner = [float(row["omega"]) for row in top if float(row["r"]) < 16]
+outer = [float(row["omega"]) for row in top if float(row["r"]) > 16]
+if not sum(outer) / len(outer) > sum(inner) / len(inner) + 0.3:
+    failures.append("omega does not rise across the split")
+
+bad = run(["--set", "Cell/Inner radius=6", "--set", "Output/Directory=" + os.path.join(out, "bad")],
+          expect_ok=False)
+if bad.returncode == 0 or "narrower than two contact ranges" not in bad.stderr:
+    failures.append("a too narrow wedge was not refused by name:\n" + bad.stderr)
+
+if failures:
+    sys.exit("\n".join(failures))
+print("split-bottom wedge scene checks passed")
