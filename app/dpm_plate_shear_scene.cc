@@ -1,8 +1,11 @@
 #include "dpm_plate_shear_scene.h"
 
+#include "dem/checkpoint.h"
+#include "dem/particle_handler_exchange.h"
 #include "dem/particle_vtu.h"
 #include "dem/plate_shear.h"
 
+#include <deal.II/base/mpi.h>
 #include <deal.II/base/parameter_handler.h>
 #include <deal.II/base/utilities.h>
 
@@ -46,6 +49,10 @@ namespace granflow
     prm.declare_entry("Skin", "0.2", Double(), "Verlet-list skin");
     prm.declare_entry("Max overlap fraction", "0.1", Double(),
                       "Overlap / radius beyond which a step counts as blown up");
+    prm.declare_entry("Repartition every", "0", Integer(0),
+                      "Several MPI ranks: new z-slab decomposition (by the current particle "
+                      "heights) at the first rebuild this many steps after the last; 0: only "
+                      "at the start");
     prm.declare_entry("Restart from", "", Anything(),
                       "Continue this checkpoint (relative to the scene file): the cell, its "
                       "parameters and statistics come from it; Steps may be raised, the "
@@ -122,7 +129,46 @@ namespace granflow
     }
   } // namespace
 
-  void run_dpm_plate_shear(dealii::ParameterHandler &prm, const std::string &scene_file)
+  namespace
+  {
+    void run_dpm_plate_shear_on_ranks(dealii::ParameterHandler &prm,
+                                      const std::string &scene_file, MPI_Comm comm);
+  }
+
+  void run_dpm_plate_shear(dealii::ParameterHandler &prm, const std::string &scene_file,
+                           MPI_Comm comm)
+  {
+    const unsigned int n_ranks = dealii::Utilities::MPI::n_mpi_processes(comm);
+    if (n_ranks == 1)
+      {
+        run_dpm_plate_shear_on_ranks(prm, scene_file, comm);
+        return;
+      }
+    // Input errors are found alike on every rank before any collective
+    // call, and granflow reports them once: those propagate. An error during
+    // the run (a blow-up, a lost particle) happens on one rank and would
+    // leave the others waiting in the next collective call: end them all.
+    try
+      {
+        run_dpm_plate_shear_on_ranks(prm, scene_file, comm);
+      }
+    catch (const std::invalid_argument &)
+      {
+        throw;
+      }
+    catch (const std::exception &e)
+      {
+        std::cerr << "granflow: error on rank "
+                  << dealii::Utilities::MPI::this_mpi_process(comm) << ": " << e.what()
+                  << std::endl;
+        MPI_Abort(comm, 1);
+      }
+  }
+
+  namespace
+  {
+  void run_dpm_plate_shear_on_ranks(dealii::ParameterHandler &prm,
+                                    const std::string &scene_file, MPI_Comm comm)
   {
     namespace fs = std::filesystem;
     const fs::path base = fs::path(scene_file).parent_path();
@@ -142,6 +188,7 @@ namespace granflow
     q.time_step                  = prm.get_double("Time step");
     q.skin                       = prm.get_double("Skin");
     q.max_overlap_fraction       = prm.get_double("Max overlap fraction");
+    q.repartition_every          = prm.get_integer("Repartition every");
     std::string restart_from     = prm.get("Restart from");
     if (!restart_from.empty() && !fs::path(restart_from).is_absolute())
       restart_from = (base / restart_from).lexically_normal().string();
@@ -207,44 +254,81 @@ namespace granflow
       q.gravity.z = 0.0;
     dem::validate(q); // everything else (messages name the parameter)
 
-    fs::create_directories(dir);
+    const unsigned int n_ranks = dealii::Utilities::MPI::n_mpi_processes(comm);
+    const unsigned int rank    = dealii::Utilities::MPI::this_mpi_process(comm);
+    const bool         root    = rank == 0;
+    if (n_ranks > 1 && q.dimension != 3)
+      throw std::invalid_argument(
+        "Particles/Dimension = 2: the 2D (disk) plate-shear cell runs on one MPI rank only "
+        "(the z-slab decomposition needs a box periodic in x and y; the disks' box is one "
+        "particle thick and not periodic in y); run it without mpirun or with -np 1");
+    std::function<std::shared_ptr<dem::ParticleExchange>()> make_exchange;
+    if (n_ranks > 1)
+      make_exchange = [comm]() { return dem::make_particle_handler_exchange(comm); };
+
+    std::error_code ec; // all ranks: the folder may appear under another rank
+    fs::create_directories(dir, ec);
     std::unique_ptr<dem::PlateShearCell> cell_ptr;
     std::unique_ptr<dem::PlateShearRun>  run;
     std::ofstream                        ts;
+    // Snapshots: on several ranks a serial copy gathered on rank 0.
+    auto write_vtu = [&](const std::string &name, const dem::PlateShearCell &c) {
+      if (n_ranks == 1)
+        {
+          dem::write_particles_vtu(name, c.system().particles());
+          return;
+        }
+      const std::unique_ptr<dem::DemSystem> all = c.system().gather_snapshot();
+      if (all)
+        dem::write_particles_vtu(name, all->particles());
+    };
     auto snapshot = [&, snapshot_every](const dem::PlateShearCell &c, std::uint64_t step) {
       if (snapshot_every > 0 && step % snapshot_every == 0)
         {
           std::ostringstream name;
           name << dir << "/particles_" << step << ".vtu";
-          dem::write_particles_vtu(name.str(), c.system().particles());
+          write_vtu(name.str(), c);
         }
     };
+    std::ostream *progress = root ? &std::cout : nullptr;
     if (!restart_from.empty())
       {
-        dem::PlateShearRestart r = dem::read_plate_checkpoint(restart_from, o);
+        dem::PlateShearRestart r =
+          dem::read_plate_checkpoint(dem::checkpoint_path_for(restart_from, rank, n_ranks), o);
         cell_ptr = std::move(r.cell);
         run      = std::move(r.run);
-        ts.open(dir + "/plate_timeseries.csv", std::ios::app);
-        run->attach(&ts, &std::cout, snapshot);
-        std::cout << "plate shear: restarted from " << restart_from << " at step "
-                  << run->steps_done() << std::endl;
+        if (n_ranks > 1)
+          cell_ptr->distribute(make_exchange);
+        if (root)
+          ts.open(dir + "/plate_timeseries.csv", std::ios::app);
+        run->attach(root ? &ts : nullptr, progress, snapshot);
+        if (root)
+          std::cout << "plate shear: restarted from " << restart_from << " at step "
+                    << run->steps_done() << std::endl;
       }
     else
       {
         cell_ptr = std::make_unique<dem::PlateShearCell>(q);
-        ts.open(dir + "/plate_timeseries.csv");
-        o.timeseries = &ts;
-        o.progress   = &std::cout;
+        if (n_ranks > 1)
+          cell_ptr->distribute(make_exchange);
+        if (root)
+          {
+            ts.open(dir + "/plate_timeseries.csv");
+            o.timeseries = &ts;
+          }
+        o.progress   = progress;
         o.after_step = snapshot;
         run          = std::make_unique<dem::PlateShearRun>(*cell_ptr, o);
       }
     dem::PlateShearCell &cell = *cell_ptr;
     const auto &cq = cell.parameters();
-    std::cout << "plate shear: " << cq.dimension << "D, " << cell.n_bulk()
-              << " bulk particles, " << cell.system().particles().size() - cell.n_bulk()
-              << " wall and intruder particles, A = " << cell.area() << ", plate mass "
-              << cell.plate_mass() << ", dt = " << cell.time_step() << ", gravity ("
-              << cq.gravity.x << ", " << cq.gravity.z << ")" << std::endl;
+    const std::size_t n_integrated = cell.system().n_free_global(); // collective
+    if (root)
+      std::cout << "plate shear: " << cq.dimension << "D, " << cell.n_bulk()
+                << " bulk particles, " << n_integrated << " integrated, on " << n_ranks
+                << " rank(s), A = " << cell.area() << ", plate mass "
+                << cell.plate_mass() << ", dt = " << cell.time_step() << ", gravity ("
+                << cq.gravity.x << ", " << cq.gravity.z << ")" << std::endl;
     while (run->steps_done() < run->total_steps())
       {
         const std::uint64_t next =
@@ -253,12 +337,16 @@ namespace granflow
                      (run->steps_done() / checkpoint_every + 1) * checkpoint_every) :
             run->total_steps();
         run->advance(cell, next);
-        ts.flush();
+        if (root)
+          ts.flush();
         if (checkpoint_every > 0)
-          dem::write_plate_checkpoint(checkpoint_path, cell, *run);
+          dem::write_plate_checkpoint(dem::checkpoint_path_for(checkpoint_path, cell.system()),
+                                      cell, *run);
       }
-    const dem::PlateShearSummary s = run->summary(cell);
-    dem::write_particles_vtu(dir + "/particles_final.vtu", cell.system().particles());
+    const dem::PlateShearSummary s = run->summary(cell); // collective
+    write_vtu(dir + "/particles_final.vtu", cell);
+    if (!root)
+      return;
     {
       std::ofstream out(dir + "/profile.csv");
       dem::write_plate_profile(out, s);
@@ -273,9 +361,10 @@ namespace granflow
         dem::write_plate_intruders(out, s);
       }
     dem::print_plate_summary(std::cout, s);
-    std::cout << "plate shear: results in " << dir
+    std::cout << "plate shear: " << n_ranks << " rank(s); results in " << dir
               << "/ (plate_timeseries.csv, profile.csv, summary.csv, "
               << (s.intruders.empty() ? "" : "intruders.csv, ") << "particles_final.vtu)"
               << std::endl;
   }
+  } // namespace
 } // namespace granflow

@@ -106,11 +106,7 @@ int main(int argc, char **argv)
             (scene == "chute_intruders" ? run_chute_intruders : run_plane_shear_intruders)(prm);
         }
       else if (scene == "dpm_plate_shear")
-        {
-          if (dealii::Utilities::MPI::n_mpi_processes(comm) > 1)
-            throw InputError("the dpm_plate_shear scene runs on one rank");
-          run_dpm_plate_shear(prm, file);
-        }
+        run_dpm_plate_shear(prm, file, comm);
       return 0;
     }
   catch (const dealii::ExceptionBase &e)

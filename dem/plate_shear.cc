@@ -319,6 +319,7 @@ PlateShearCell::PlateShearCell(const PlateShearParameters &parameters) : paramet
   settings.gravity = q.gravity;
   settings.skin = q.skin;
   settings.max_overlap_fraction = q.max_overlap_fraction;
+  settings.repartition_every = q.repartition_every;
   system_ = std::make_unique<DemSystem>(std::move(p), domain, species, settings);
   for (const Intruder &it : intruders_)
     if (it.spec.motion == IntruderMotion::tethered)
@@ -335,28 +336,71 @@ PlateShearCell::PlateShearCell(const PlateShearParameters &parameters) : paramet
 
 void PlateShearCell::sum_wall_forces()
 {
+  // Owned particles only: on several ranks a pair across ranks is evaluated
+  // on both and each applies its half to its own particle, so the owner of
+  // a wall particle holds its full force.
   const ParticleState &p = system_->particles();
-  force_plate_ = Vec3{};
-  force_base_ = Vec3{};
-  force_fixed_intruders_ = Vec3{};
-  for (std::size_t i = 0; i < p.size(); ++i)
+  const std::size_t n = system_->n_owned();
+  const auto &tethers = system_->tethers();
+  std::vector<double> sums(9 + tethers.size(), 0.0);
+  Vec3 plate, base, fixed_intruders;
+  for (std::size_t i = 0; i < n; ++i)
     if (p.fixed[i])
       {
         if (p.species[i] == plate_species)
-          force_plate_ += p.force[i];
+          plate += p.force[i];
         else if (p.species[i] == base_species)
-          force_base_ += p.force[i];
+          base += p.force[i];
         else
-          force_fixed_intruders_ += p.force[i];
+          fixed_intruders += p.force[i];
       }
+  std::size_t k = 0;
+  for (const Vec3 *v : {&plate, &base, &fixed_intruders})
+    for (int d = 0; d < 3; ++d)
+      sums[k++] = (*v)[d];
+  for (std::size_t t = 0; t < tethers.size(); ++t)
+    sums[9 + t] = system_->owns_tether(t) ? tethers[t].force : 0.0;
+  system_->global_sum(sums.data(), static_cast<unsigned int>(sums.size()));
+  force_plate_ = {sums[0], sums[1], sums[2]};
+  force_base_ = {sums[3], sums[4], sums[5]};
+  force_fixed_intruders_ = {sums[6], sums[7], sums[8]};
+  tether_force_.assign(sums.begin() + 9, sums.end());
+}
+
+void PlateShearCell::distribute(
+  const std::function<std::shared_ptr<ParticleExchange>()> &make_exchange)
+{
+  if (parameters_.dimension != 3)
+    throw std::invalid_argument(
+      "granflow::dem plate shear: the 2D (disk) cell runs on one MPI rank only: the z-slab "
+      "decomposition (dem/particle_handler_exchange.h) needs a box periodic in x and y, and "
+      "the disks' box is one particle thick and not periodic in y. Run it without mpirun "
+      "(or with -np 1)");
+  if (system_->exchange())
+    throw std::logic_error("granflow::dem plate shear: the cell is already distributed");
+  const bool fresh = !loaded_from_checkpoint_;
+  system_->set_exchange(make_exchange());
+  if (fresh)
+    {
+      // Every rank holds the full cell: the set-up distributes it.
+      system_->setup();
+      sum_wall_forces();
+    }
+  // A restored rank file continues its own decomposition; its force sums
+  // and tether forces come from the checkpoint.
+}
+
+bool PlateShearCell::is_root() const
+{
+  return !system_->exchange() || system_->exchange()->rank() == 0;
 }
 
 Vec3 PlateShearCell::external_force() const
 {
   Vec3 f = moving_mass_ * system_->settings().gravity - force_plate_ - force_base_ -
            force_fixed_intruders_;
-  for (const VerticalTether &t : system_->tethers())
-    f.z += t.force;
+  for (const double t : tether_force_)
+    f.z += t;
   return f;
 }
 
@@ -386,10 +430,11 @@ double PlateShearCell::bulk_kinetic_energy() const
 {
   const ParticleState &p = system_->particles();
   double e = 0.0;
-  for (std::size_t i = 0; i < p.size(); ++i)
+  for (std::size_t i = 0; i < system_->n_owned(); ++i)
     if (p.species[i] == bulk_species)
       e += 0.5 * p.mass[i] * norm_squared(p.velocity[i]) +
            0.5 * norm_squared(p.angular_velocity[i]) / p.inverse_inertia[i];
+  system_->global_sum(&e, 1);
   return e;
 }
 
@@ -401,15 +446,21 @@ void write_plate_timeseries_header(std::ostream &out)
 
 namespace
 {
-void write_timeseries_row(std::ostream &out, std::uint64_t step, const PlateShearCell &cell,
+// Collective on several ranks (the kinetic energy is a sum over them): every
+// rank calls it, the one with a stream writes.
+void write_timeseries_row(std::ostream *stream, std::uint64_t step, const PlateShearCell &cell,
                           bool settling)
 {
+  const double ke = cell.bulk_kinetic_energy();
+  if (!stream)
+    return;
+  std::ostream &out = *stream;
   const double A = cell.area();
   const Vec3 &ft = cell.force_on_plate(), &fb = cell.force_on_base();
   out << step << ',' << cell.system().time() << ',' << (settling ? "settle" : "shear") << ','
       << cell.plate_height() << ',' << cell.plate_vertical_velocity() << ',' << ft.x << ','
       << ft.z << ',' << fb.x << ',' << fb.z << ',' << ft.z / A << ',' << -ft.x / A << ','
-      << -fb.z / A << ',' << fb.x / A << ',' << cell.bulk_kinetic_energy() << '\n';
+      << -fb.z / A << ',' << fb.x / A << ',' << ke << '\n';
 }
 
 void sample(const PlateShearCell &cell, double bin_width, PlateShearSummary &s,
@@ -427,24 +478,45 @@ void sample(const PlateShearCell &cell, double bin_width, PlateShearSummary &s,
   s.plate_height.add(cell.plate_height());
   s.plate_w.add(cell.plate_vertical_velocity());
 
-  const ParticleState &p = cell.system().particles();
+  // On several ranks: each intruder's state from its owner (the others add
+  // zeros), the profile's bin sums over all ranks; owned particles only.
+  const DemSystem &system = cell.system();
+  const ParticleState &p = system.particles();
+  const std::size_t n_own = system.n_owned();
   const auto &intruders = cell.intruders();
-  std::vector<std::size_t> at(intruders.size(), p.size());
-  for (std::size_t i = 0; i < p.size(); ++i)
-    if (p.species[i] >= 3)
-      at[p.species[i] - 3] = i;
+  constexpr unsigned int per_intruder = 7; // x, y, z, u_x, u_z, omega_y, owned
+  std::vector<double> state(per_intruder * intruders.size(), 0.0);
+  for (std::size_t i = 0; i < n_own; ++i)
+    if (p.species[i] >= 3 && p.species[i] - 3u < intruders.size())
+      {
+        double *r = &state[per_intruder * (p.species[i] - 3u)];
+        r[0] = p.position[i].x;
+        r[1] = p.position[i].y;
+        r[2] = p.position[i].z;
+        r[3] = p.velocity[i].x;
+        r[4] = p.velocity[i].z;
+        r[5] = p.angular_velocity[i].y;
+        r[6] = 1.0;
+      }
+  if (!state.empty())
+    system.global_sum(state.data(), static_cast<unsigned int>(state.size()));
+  std::vector<Vec3> intruder_x(intruders.size());
   for (std::size_t k = 0; k < intruders.size(); ++k)
     {
+      const double *r = &state[per_intruder * k];
+      if (r[6] != 1.0)
+        throw std::logic_error("granflow::dem plate shear: intruder " + std::to_string(k) +
+                               " is owned by " + std::to_string(r[6]) + " ranks");
+      intruder_x[k] = {r[0], r[1], r[2]};
       PlateIntruderSummary &is = s.intruders[k];
-      const std::size_t i = at[k];
-      is.z.add(p.position[i].z);
-      is.u_x.add(p.velocity[i].x);
-      is.u_z.add(p.velocity[i].z);
-      is.omega_y.add(p.angular_velocity[i].y);
+      is.z.add(r[2]);
+      is.u_x.add(r[3]);
+      is.u_z.add(r[4]);
+      is.omega_y.add(r[5]);
       double f_sp = 0.0;
-      for (const VerticalTether &t : cell.system().tethers())
-        if (t.id == intruders[k].id)
-          f_sp = t.force;
+      for (std::size_t t = 0; t < system.tethers().size(); ++t)
+        if (system.tethers()[t].id == intruders[k].id)
+          f_sp = cell.tether_force(t);
       is.spring_force.add(f_sp);
     }
   const double Lx = cell.system().domain().length(0), Ly = cell.system().domain().length(1);
@@ -453,7 +525,7 @@ void sample(const PlateShearCell &cell, double bin_width, PlateShearSummary &s,
   auto excluded = [&](const Vec3 &x) {
     for (std::size_t k = 0; k < intruders.size(); ++k)
       {
-        Vec3 d = x - p.position[at[k]];
+        Vec3 d = x - intruder_x[k];
         d.x -= Lx * std::round(d.x / Lx);
         if (periodic_y)
           d.y -= Ly * std::round(d.y / Ly);
@@ -463,20 +535,31 @@ void sample(const PlateShearCell &cell, double bin_width, PlateShearSummary &s,
       }
     return false;
   };
-  std::vector<double> sum, n;
-  for (std::size_t i = 0; i < p.size(); ++i)
+  // Bins up to the highest bulk particle on any rank; per bin the sum of
+  // u_x and the count (bins [0, n_bins) then counts [n_bins, 2 n_bins)).
+  double z_top = 0.0;
+  for (std::size_t i = 0; i < n_own; ++i)
+    if (p.species[i] == PlateShearCell::bulk_species)
+      z_top = std::max(z_top, p.position[i].z);
+  z_top = system.global_max(z_top);
+  const auto n_bins = static_cast<std::size_t>(z_top / bin_width) + 1;
+  std::vector<double> sums(2 * n_bins, 0.0);
+  for (std::size_t i = 0; i < n_own; ++i)
     if (p.species[i] == PlateShearCell::bulk_species && p.position[i].z >= 0.0 &&
         !(intruders.size() > 0 && excluded(p.position[i])))
       {
         const auto k = static_cast<std::size_t>(p.position[i].z / bin_width);
-        if (k >= sum.size())
-          {
-            sum.resize(k + 1, 0.0);
-            n.resize(k + 1, 0.0);
-          }
-        sum[k] += p.velocity[i].x;
-        n[k] += 1.0;
+        sums[k] += p.velocity[i].x;
+        sums[n_bins + k] += 1.0;
       }
+  system.global_sum(sums.data(), static_cast<unsigned int>(sums.size()));
+  // Trailing empty bins are not bins of the profile (as in the serial
+  // version, which grew the profile only up to the highest counted particle).
+  std::size_t n_used = n_bins;
+  while (n_used > 0 && sums[n_bins + n_used - 1] == 0.0)
+    --n_used;
+  std::vector<double> sum(sums.begin(), sums.begin() + n_used),
+    n(sums.begin() + n_bins, sums.begin() + n_bins + n_used);
   if (s.profile.size() < sum.size())
     {
       const std::size_t old = s.profile.size();
@@ -531,10 +614,12 @@ Vec3 moving_momentum(const PlateShearCell &cell)
 {
   const ParticleState &p = cell.system().particles();
   Vec3 m;
-  for (std::size_t i = 0; i < p.size(); ++i)
+  for (std::size_t i = 0; i < cell.system().n_owned(); ++i)
     if (!p.fixed[i])
       m += p.mass[i] * p.velocity[i];
-  return m;
+  double sums[3] = {m.x, m.y, m.z};
+  cell.system().global_sum(sums, 3);
+  return {sums[0], sums[1], sums[2]};
 }
 } // namespace
 
@@ -546,13 +631,19 @@ void PlateShearRun::advance(PlateShearCell &cell, std::uint64_t until)
   const double dt = cell.time_step();
   while (k_ < until)
     {
+      if (k_ == o_.settling_steps && o_.start_step == 0)
+        {
+          // The window opens at the end of settling (shear step 0).
+          momentum_start_ = moving_momentum(cell);
+          force_prev_ = cell.external_force();
+        }
       const std::uint64_t k = ++k_;
       const bool settling = k <= o_.settling_steps;
       cell.step(settling);
       if (settling)
         {
-          if (o_.timeseries && k % o_.sample_interval == 0)
-            write_timeseries_row(*o_.timeseries, k, cell, true);
+          if (k % o_.sample_interval == 0)
+            write_timeseries_row(o_.timeseries, k, cell, true);
           if (k == o_.settling_steps)
             s_.settled_height = cell.plate_height();
         }
@@ -573,8 +664,7 @@ void PlateShearRun::advance(PlateShearCell &cell, std::uint64_t until)
             }
           if (ks % o_.sample_interval == 0)
             {
-              if (o_.timeseries)
-                write_timeseries_row(*o_.timeseries, k, cell, false);
+              write_timeseries_row(o_.timeseries, k, cell, false);
               if (ks >= o_.start_step)
                 {
                   sample(cell, o_.profile_bin_width, s_, count_sum_);
@@ -747,6 +837,7 @@ template <typename IO, typename P> void parameters_io(IO &&field, P &q)
   field(q.plate_damping);
   field(q.settling_speed_limit);
   field(q.exclusion_distance);
+  field(q.repartition_every);
 }
 } // namespace
 
@@ -767,6 +858,7 @@ void PlateShearCell::save_state(BinaryWriter &out) const
   out.value(force_base_);
   out.value(force_fixed_intruders_);
   out.vector(intruders_);
+  out.vector(tether_force_);
 }
 
 std::unique_ptr<PlateShearCell> PlateShearCell::restore_state(BinaryReader &in)
@@ -787,6 +879,8 @@ std::unique_ptr<PlateShearCell> PlateShearCell::restore_state(BinaryReader &in)
   in.value(c->force_base_);
   in.value(c->force_fixed_intruders_);
   in.vector(c->intruders_);
+  in.vector(c->tether_force_);
+  c->loaded_from_checkpoint_ = true;
   return c;
 }
 
@@ -824,17 +918,18 @@ PlateShearRestart read_plate_checkpoint(const std::string &path,
 
 void write_plate_profile(std::ostream &out, const PlateShearSummary &s)
 {
-  out << "z,u_x,ci95,particles_per_sample,n_samples\n";
+  out << "z,u_x,ci95,particles_per_sample,n_samples,batch_lag1\n";
   for (const ProfileBin &b : s.profile)
     out << b.z << ',' << b.u_x.mean() << ',' << b.u_x.ci95() << ',' << b.particles_per_sample
-        << ',' << b.u_x.count() << '\n';
+        << ',' << b.u_x.count() << ',' << b.u_x.batch_lag1_autocorrelation() << '\n';
 }
 
 void write_plate_summary(std::ostream &out, const PlateShearSummary &s)
 {
-  out << "quantity,mean,ci95,n_samples\n";
+  out << "quantity,mean,ci95,n_samples,batch_lag1\n";
   auto row = [&](const char *name, const BatchMeans &b) {
-    out << name << ',' << b.mean() << ',' << b.ci95() << ',' << b.count() << '\n';
+    out << name << ',' << b.mean() << ',' << b.ci95() << ',' << b.count() << ','
+        << b.batch_lag1_autocorrelation() << '\n';
   };
   row("P_top", s.P_top);
   row("tau_top", s.tau_top);
@@ -844,15 +939,15 @@ void write_plate_summary(std::ostream &out, const PlateShearSummary &s)
   row("balance_z", s.balance_z);
   row("plate_z", s.plate_height);
   row("plate_w", s.plate_w);
-  out << "momentum_rate_x," << s.momentum_rate.x << ",,\n";
-  out << "momentum_rate_z," << s.momentum_rate.z << ",,\n";
-  out << "momentum_residual," << norm(s.momentum_residual) << ",,\n";
-  out << "P0," << s.pressure_set << ",,\n";
-  out << "V," << s.plate_velocity << ",,\n";
-  out << "area," << s.area << ",,\n";
-  out << "bulk_mass," << s.bulk_mass << ",,\n";
-  out << "n_bulk," << s.n_bulk << ",,\n";
-  out << "settled_plate_z," << s.settled_height << ",,\n";
+  out << "momentum_rate_x," << s.momentum_rate.x << ",,,\n";
+  out << "momentum_rate_z," << s.momentum_rate.z << ",,,\n";
+  out << "momentum_residual," << norm(s.momentum_residual) << ",,,\n";
+  out << "P0," << s.pressure_set << ",,,\n";
+  out << "V," << s.plate_velocity << ",,,\n";
+  out << "area," << s.area << ",,,\n";
+  out << "bulk_mass," << s.bulk_mass << ",,,\n";
+  out << "n_bulk," << s.n_bulk << ",,,\n";
+  out << "settled_plate_z," << s.settled_height << ",,,\n";
 }
 
 void write_plate_intruders(std::ostream &out, const PlateShearSummary &s)

@@ -93,6 +93,10 @@ struct PlateShearParameters
   /// Bulk particles closer than r_p + this to an intruder are left out of
   /// the velocity profile (the undisturbed flow for the lag).
   double exclusion_distance = 3.0;
+  /// Several MPI ranks: DemSettings::repartition_every (a new z-slab
+  /// decomposition at the first rebuild this many steps after the last; the
+  /// bed compacts while settling, so the start's cuts drift). 0: never.
+  std::uint64_t repartition_every = 0;
 };
 
 /// Throws std::invalid_argument naming the offending parameter.
@@ -114,8 +118,21 @@ public:
   explicit PlateShearCell(const PlateShearParameters &parameters);
 
   /// One time step. While settling the plate does not move in x and its
-  /// vertical speed is capped.
+  /// vertical speed is capped. Collective on several ranks.
   void step(bool settling);
+
+  /// Runs the cell on several MPI ranks: `make_exchange` makes the engine
+  /// (particle_handler_exchange.h: z-slabs of a p4est layer stack). Every
+  /// rank must have built the same cell (same parameters and seed), or read
+  /// its own rank's checkpoint (read_plate_checkpoint with
+  /// checkpoint_path_for). The plate's force, the wall force sums, energies,
+  /// momenta and every sampled statistic are then sums over the ranks, the
+  /// same on every rank. 3D only: 2D disks live in a box that is not
+  /// periodic in y, which the z-slab decomposition needs (refused with a
+  /// message).
+  void distribute(const std::function<std::shared_ptr<ParticleExchange>()> &make_exchange);
+  /// Whether this rank writes results (rank 0, or serial).
+  bool is_root() const;
 
   const DemSystem &system() const { return *system_; }
   const PlateShearParameters &parameters() const { return parameters_; }
@@ -135,6 +152,9 @@ public:
   std::size_t n_bulk() const { return n_bulk_; }
   /// The intruders as placed (ids, species, radius, mass).
   const std::vector<Intruder> &intruders() const { return intruders_; }
+  /// Force of system().tethers()[t] at the last force evaluation (valid on
+  /// every rank, whichever owns the particle).
+  double tether_force(std::size_t t) const { return tether_force_.at(t); }
   /// Mass of everything integrated (bulk and non-fixed intruders).
   double moving_mass() const { return moving_mass_; }
   /// Net external force on the integrated particles: gravity, minus the
@@ -154,6 +174,8 @@ private:
                                                  const PlateShearRunOptions &);
   PlateShearCell() = default;
   static std::unique_ptr<PlateShearCell> restore_state(BinaryReader &in);
+  /// Force sums of the bulk on the base, the plate and fixed intruders and
+  /// the tethers' forces, over all ranks (one reduction per step).
   void sum_wall_forces();
 
   PlateShearParameters parameters_;
@@ -164,6 +186,11 @@ private:
   Vec3 force_plate_, force_base_, force_fixed_intruders_;
   double moving_mass_ = 0.0;
   std::vector<Intruder> intruders_;
+  /// Per tether of system().tethers(): its force, from whichever rank owns it.
+  std::vector<double> tether_force_;
+  /// Restored by read_plate_checkpoint (distribute() then continues the
+  /// rank file's decomposition instead of distributing anew).
+  bool loaded_from_checkpoint_ = false;
 };
 
 struct PlateShearRunOptions

@@ -44,6 +44,42 @@ if(GRANFLOW_MPIEXEC AND EXISTS "${GRANFLOW_PEER_CHUTE_DIR}/chute_settled.data")
   set_tests_properties(dem.mpi_chute_ranks PROPERTIES TIMEOUT 300 PROCESSORS 2)
 endif()
 
+# The 3D plate-shear cell on 1 and 2 ranks (same trajectory to 6 digits over
+# the first 5000 steps, same statistics within their intervals afterwards,
+# P_top = P0 on 2 ranks), a 2-rank checkpoint + restart equal to one run, and
+# the 2D cell refused on 2 ranks. A small, soft (t_c = 0.01) 8 x 8 cell under
+# P0 = 20 that settles in 10000 steps (light plate, settling speed 5).
+if(GRANFLOW_MPIEXEC)
+  find_package(Python3 COMPONENTS Interpreter REQUIRED)
+  set(_plate_mpi_cell --set "Particles/Number=400" --set "Cell/Length x=8"
+    --set "Cell/Length y=8" --set "Plates/Pressure=20" --set "Plates/Velocity=6"
+    --set "Plates/Mass=5" --set "Plates/Settling speed limit=5"
+    --set "Contact/Contact duration=0.01" --set "Particles/Seed=7"
+    --set "Particles/Insertion packing fraction=0.34" --set "Output/Progress every=0")
+  add_test(NAME dem.plate_shear_mpi_ranks
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/plate_shear_ranks.py
+      ${GRANFLOW_MPIEXEC} $<TARGET_FILE:granflow> ${PROJECT_SOURCE_DIR}/scenes/dpm_plate_shear.prm
+      ${CMAKE_CURRENT_BINARY_DIR}/plate_shear_mpi_ranks ${_plate_mpi_cell}
+      --set "Particles/Settling steps=10000" --set "Particles/Repartition every=10000"
+      --set "Particles/Steps=16000" --set "Measurements/Start step=4000")
+  set_tests_properties(dem.plate_shear_mpi_ranks PROPERTIES TIMEOUT 120 PROCESSORS 2
+    LABELS dem PASS_REGULAR_EXPRESSION "PASS")
+  add_test(NAME dem.plate_shear_mpi_restart
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/plate_shear_mpi_restart.py
+      ${GRANFLOW_MPIEXEC} $<TARGET_FILE:granflow> ${PROJECT_SOURCE_DIR}/scenes/dpm_plate_shear.prm
+      ${CMAKE_CURRENT_BINARY_DIR}/plate_shear_mpi_restart ${_plate_mpi_cell}
+      --set "Particles/Repartition every=1000" --set "Measurements/Start step=500")
+  set_tests_properties(dem.plate_shear_mpi_restart PROPERTIES TIMEOUT 120 PROCESSORS 2
+    LABELS dem PASS_REGULAR_EXPRESSION "PASS")
+  add_test(NAME dem.plate_shear_2d_refuses_ranks
+    COMMAND ${GRANFLOW_MPIEXEC} -np 2 $<TARGET_FILE:granflow>
+      ${PROJECT_SOURCE_DIR}/scenes/dpm_plate_shear_2d.prm
+      --set "Output/Directory=${CMAKE_CURRENT_BINARY_DIR}/plate_shear_2d_ranks")
+  set_tests_properties(dem.plate_shear_2d_refuses_ranks PROPERTIES TIMEOUT 60 PROCESSORS 2
+    LABELS dem ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_rmaps_base_oversubscribe=1"
+    PASS_REGULAR_EXPRESSION "2D \\(disk\\) plate-shear cell runs on one MPI rank only")
+endif()
+
 # Coarse graining (own executable: the DPM core's suite stays as it is).
 add_executable(granflow_dem_cg_tests test_coarse_graining.cc)
 target_link_libraries(granflow_dem_cg_tests PRIVATE granflow_dem_cg GTest::gtest_main)
