@@ -93,6 +93,12 @@ namespace granflow
                       "';'-separated specs 'S=2,D=1,M=1,mode=tethered,k=20,x=..,y=..,z=5' "
                       "(mode: free | tethered | z_fixed | fixed; z above the base's centre "
                       "plane, also the tether height z0)");
+    prm.declare_entry("Insert intruders", "before settling",
+                      Selection("before settling|after settling"),
+                      "before settling: placed in the loose inserted packing, which settles "
+                      "around them (and carries them down); after settling: the bed settles "
+                      "without them, then each is placed at its z (= z0) and the bulk particles "
+                      "overlapping it are removed");
     prm.declare_entry("Exclusion distance", "3", Double(),
                       "Bulk particles closer than r_p + this to an intruder are left out of "
                       "the velocity profile (the undisturbed flow for the lag)");
@@ -219,6 +225,7 @@ namespace granflow
       if (!spec.empty())
         q.intruders.push_back(dem::parse_intruder_spec(spec));
     q.exclusion_distance = prm.get_double("Exclusion distance");
+    q.insert_intruders_after_settling = prm.get("Insert intruders") == "after settling";
     prm.leave_subsection();
     prm.enter_subsection("Measurements");
     o.start_step        = prm.get_integer("Start step");

@@ -203,8 +203,11 @@ PlateShearCell::PlateShearCell(const PlateShearParameters &parameters) : paramet
   const auto base_back = backing_lattice(Lx, Ly, d, -backing_offset, dim);
   const auto plate_back = backing_lattice(Lx, Ly, d, plate_z_ + backing_offset, dim);
 
-  // Intruders: bulk particles they would overlap are left out.
+  // Intruders: bulk particles they would overlap are left out (now, or at
+  // the end of settling, insert_intruders()).
   const std::size_t n_intruders = q.intruders.size();
+  const bool after = q.insert_intruders_after_settling;
+  intruders_pending_ = after && n_intruders > 0;
   std::vector<Vec3> intruder_x(n_intruders);
   std::vector<bool> keep(bulk.size(), true);
   auto periodic_delta = [&](Vec3 d) {
@@ -223,7 +226,7 @@ PlateShearCell::PlateShearCell(const PlateShearParameters &parameters) : paramet
         x.y = 0.0;
       else if (std::isnan(x.y))
         x.y = 0.5 * Ly;
-      if (!is_finite(x) || x.z + 0.5 * in.size_ratio * d > z_hi)
+      if (!is_finite(x) || (!after && x.z + 0.5 * in.size_ratio * d > z_hi))
         throw std::invalid_argument("granflow::dem plate shear: intruder " + describe(in) +
                                     " must lie inside the inserted packing (z + r_p <= " +
                                     std::to_string(z_hi) + ")");
@@ -235,7 +238,7 @@ PlateShearCell::PlateShearCell(const PlateShearParameters &parameters) : paramet
           throw std::invalid_argument("granflow::dem plate shear: intruders " +
                                       std::to_string(j) + " and " + std::to_string(k) +
                                       " overlap");
-      for (std::size_t i = 0; i < bulk.size(); ++i)
+      for (std::size_t i = 0; i < bulk.size() && !after; ++i)
         if (norm(periodic_delta(bulk[i] - x)) < ri + radii[i])
           keep[i] = false;
     }
@@ -259,7 +262,7 @@ PlateShearCell::PlateShearCell(const PlateShearParameters &parameters) : paramet
       Intruder it;
       it.spec = in;
       it.spec.position = intruder_x[k];
-      it.id = id++;
+      it.id = after ? -1 : id++; // after settling: ids after the walls' (below)
       it.species = static_cast<unsigned int>(3 + k);
       it.radius = 0.5 * in.size_ratio * d;
       it.mass = particle_mass(dim, in.density_ratio * q.density, it.radius);
@@ -268,10 +271,13 @@ PlateShearCell::PlateShearCell(const PlateShearParameters &parameters) : paramet
       it.bulk_density = q.density;
       it.weight_z = it.mass * std::fabs(q.gravity.z);
       species_mass[it.species] = it.mass;
-      p.add_particle(it.id, intruder_x[k], it.radius, it.mass, it.species,
-                     in.motion == IntruderMotion::fixed);
-      if (in.motion != IntruderMotion::fixed)
-        p.inverse_inertia.back() = 1.0 / (inertia_factor * it.mass * it.radius * it.radius);
+      if (!after)
+        {
+          p.add_particle(it.id, intruder_x[k], it.radius, it.mass, it.species,
+                         in.motion == IntruderMotion::fixed);
+          if (in.motion != IntruderMotion::fixed)
+            p.inverse_inertia.back() = 1.0 / (inertia_factor * it.mass * it.radius * it.radius);
+        }
       intruders_.push_back(it);
     }
   auto add_wall = [&](const std::vector<Vec3> &c, double r, unsigned int species) {
@@ -290,6 +296,9 @@ PlateShearCell::PlateShearCell(const PlateShearParameters &parameters) : paramet
   plate_mass_ += add_wall(plate_back, 0.5 * d, plate_species);
   if (q.plate_mass > 0.0)
     plate_mass_ = q.plate_mass;
+  if (after)
+    for (Intruder &it : intruders_)
+      it.id = id++;
 
   Domain domain;
   domain.lo = {0.0, dim == 3 ? 0.0 : -0.5 * d, -backing_offset - d};
@@ -321,17 +330,159 @@ PlateShearCell::PlateShearCell(const PlateShearParameters &parameters) : paramet
   settings.max_overlap_fraction = q.max_overlap_fraction;
   settings.repartition_every = q.repartition_every;
   system_ = std::make_unique<DemSystem>(std::move(p), domain, species, settings);
+  if (!after)
+    add_tethers();
+  system_->setup();
+  for (std::size_t i = 0; i < system_->particles().size(); ++i)
+    if (!system_->particles().fixed[i])
+      moving_mass_ += system_->particles().mass[i];
+  sum_wall_forces();
+}
+
+void PlateShearCell::add_tethers()
+{
   for (const Intruder &it : intruders_)
     if (it.spec.motion == IntruderMotion::tethered)
       system_->add_vertical_tether(it.id, it.spec.spring_stiffness, it.spec.position.z);
     else if (it.spec.motion == IntruderMotion::z_fixed)
       system_->add_vertical_tether(it.id, std::numeric_limits<double>::infinity(),
                                    it.spec.position.z);
+}
+
+std::size_t PlateShearCell::insert_intruders()
+{
+  if (!intruders_pending_)
+    throw std::logic_error("granflow::dem plate shear: no intruders waiting for insertion");
+  const PlateShearParameters &q = parameters_;
+  const unsigned int dim = q.dimension;
+  const DemSystem &old = *system_;
+  const ParticleState &p = old.particles();
+  const std::size_t n_own = old.n_owned();
+
+  // The whole state on every rank, by id (ids are below the count of the
+  // particles created, so a table of rows indexed by id, summed over the
+  // ranks, is every particle exactly once). Serial: the same, one rank.
+  constexpr std::size_t width = 16; // x v w (9), r, m, 1/m, 1/I, species, fixed, present
+  double max_id = 0.0;
+  for (std::size_t i = 0; i < n_own; ++i)
+    max_id = std::max(max_id, static_cast<double>(p.id[i]));
+  const auto n_ids = static_cast<std::size_t>(old.global_max(max_id)) + 1;
+  std::vector<double> rows(width * n_ids, 0.0);
+  for (std::size_t i = 0; i < n_own; ++i)
+    {
+      double *r = &rows[width * static_cast<std::size_t>(p.id[i])];
+      for (const Vec3 *v : {&p.position[i], &p.velocity[i], &p.angular_velocity[i]})
+        for (int d = 0; d < 3; ++d)
+          *r++ = (*v)[d];
+      *r++ = p.radius[i];
+      *r++ = p.mass[i];
+      *r++ = p.inverse_mass[i];
+      *r++ = p.inverse_inertia[i];
+      *r++ = p.species[i];
+      *r++ = p.fixed[i];
+      *r++ = 1.0;
+    }
+  old.global_sum(rows.data(), static_cast<unsigned int>(rows.size()));
+
+  const double Lx = old.domain().length(0), Ly = old.domain().length(1);
+  auto periodic_delta = [&](Vec3 d) {
+    d.x -= Lx * std::round(d.x / Lx);
+    if (dim == 3)
+      d.y -= Ly * std::round(d.y / Ly);
+    return d;
+  };
+  const double r_rough = 0.5 * q.rough_diameter_ratio * q.diameter;
+  for (const Intruder &it : intruders_)
+    if (it.spec.position.z + it.radius > plate_z_ - r_rough)
+      throw std::invalid_argument(
+        "granflow::dem plate shear: intruder " + describe(it.spec) +
+        " does not fit under the settled plate (z + r_p must stay below the plate's bumps at " +
+        std::to_string(plate_z_ - r_rough) + ")");
+
+  ParticleState fresh;
+  std::size_t removed = 0;
+  std::vector<Vec3> slab_velocity(intruders_.size());
+  std::vector<double> slab_count(intruders_.size(), 0.0);
+  bulk_mass_ = 0.0;
+  n_bulk_ = 0;
+  for (std::size_t id = 0; id < n_ids; ++id)
+    {
+      const double *r = &rows[width * id];
+      if (r[15] != 1.0)
+        continue;
+      const Vec3 x{r[0], r[1], r[2]}, v{r[3], r[4], r[5]};
+      const auto species = static_cast<unsigned int>(r[13]);
+      bool overlaps = false;
+      for (std::size_t k = 0; k < intruders_.size(); ++k)
+        {
+          const Intruder &it = intruders_[k];
+          const double gap = norm(periodic_delta(x - it.spec.position)) - it.radius - r[9];
+          if (gap < 0.0 && species != bulk_species)
+            throw std::invalid_argument(
+              "granflow::dem plate shear: intruder " + describe(it.spec) +
+              " would overlap the " + (species == base_species ? "base" : "plate") +
+              "; choose its z inside the settled bed");
+          overlaps |= gap < 0.0;
+          if (species == bulk_species && std::fabs(x.z - it.spec.position.z) < it.radius)
+            {
+              slab_velocity[k] += v;
+              slab_count[k] += 1.0;
+            }
+        }
+      if (overlaps)
+        {
+          ++removed;
+          continue;
+        }
+      fresh.add_particle(static_cast<std::int64_t>(id), x, r[9], r[10], species, r[14] != 0.0);
+      fresh.velocity.back() = v;
+      fresh.angular_velocity.back() = {r[6], r[7], r[8]};
+      fresh.inverse_mass.back() = r[11];
+      fresh.inverse_inertia.back() = r[12];
+      if (species == bulk_species)
+        {
+          bulk_mass_ += r[10];
+          ++n_bulk_;
+        }
+    }
+  // The intruders (their ids follow every other particle's), at rest in
+  // the frame of the bulk around them: the mean velocity of the slab
+  // |z - z0| < r_p (as the chute's insertion), no spin.
+  const double inertia_factor = dim == 3 ? 0.4 : 0.5;
+  for (std::size_t k = 0; k < intruders_.size(); ++k)
+    {
+      const Intruder &it = intruders_[k];
+      const bool fixed = it.spec.motion == IntruderMotion::fixed;
+      fresh.add_particle(it.id, it.spec.position, it.radius, it.mass, it.species, fixed);
+      if (!fixed)
+        {
+          fresh.inverse_inertia.back() = 1.0 / (inertia_factor * it.mass * it.radius * it.radius);
+          if (slab_count[k] > 0.0)
+            fresh.velocity.back() = (1.0 / slab_count[k]) * slab_velocity[k];
+          if (dim == 2)
+            fresh.velocity.back().y = 0.0;
+        }
+    }
+  moving_mass_ = 0.0;
+  for (std::size_t i = 0; i < fresh.size(); ++i)
+    if (!fresh.fixed[i])
+      moving_mass_ += fresh.mass[i];
+
+  // A new system from the full state: the removal changes the particle
+  // count, after which DemSystem keeps no contact history anyway; its clock
+  // restarts, so the cell keeps the elapsed time.
+  time_offset_ += old.time();
+  auto system = std::make_unique<DemSystem>(std::move(fresh), old.domain(), old.species(),
+                                            old.settings());
+  const bool distributed = old.exchange() != nullptr;
+  system_ = std::move(system);
+  add_tethers();
+  if (distributed)
+    system_->set_exchange(make_exchange_());
   system_->setup();
-  for (std::size_t i = 0; i < system_->particles().size(); ++i)
-    if (!system_->particles().fixed[i])
-      moving_mass_ += system_->particles().mass[i];
   sum_wall_forces();
+  intruders_pending_ = false;
+  return removed;
 }
 
 void PlateShearCell::sum_wall_forces()
@@ -379,6 +530,7 @@ void PlateShearCell::distribute(
   if (system_->exchange())
     throw std::logic_error("granflow::dem plate shear: the cell is already distributed");
   const bool fresh = !loaded_from_checkpoint_;
+  make_exchange_ = make_exchange; // a new engine after inserting intruders
   system_->set_exchange(make_exchange());
   if (fresh)
     {
@@ -457,7 +609,7 @@ void write_timeseries_row(std::ostream *stream, std::uint64_t step, const PlateS
   std::ostream &out = *stream;
   const double A = cell.area();
   const Vec3 &ft = cell.force_on_plate(), &fb = cell.force_on_base();
-  out << step << ',' << cell.system().time() << ',' << (settling ? "settle" : "shear") << ','
+  out << step << ',' << cell.time() << ',' << (settling ? "settle" : "shear") << ','
       << cell.plate_height() << ',' << cell.plate_vertical_velocity() << ',' << ft.x << ','
       << ft.z << ',' << fb.x << ',' << fb.z << ',' << ft.z / A << ',' << -ft.x / A << ','
       << -fb.z / A << ',' << fb.x / A << ',' << ke << '\n';
@@ -631,6 +783,17 @@ void PlateShearRun::advance(PlateShearCell &cell, std::uint64_t until)
   const double dt = cell.time_step();
   while (k_ < until)
     {
+      if (k_ == o_.settling_steps && cell.intruders_pending())
+        {
+          const std::size_t removed = cell.insert_intruders();
+          s_.n_bulk = cell.n_bulk();
+          s_.bulk_mass = cell.bulk_mass();
+          if (o_.progress)
+            *o_.progress << "plate shear: settled at step " << k_ << " (plate z = "
+                         << cell.plate_height() << "); " << cell.intruders().size()
+                         << " intruder(s) inserted, " << removed
+                         << " overlapping bulk particles removed" << std::endl;
+        }
       if (k_ == o_.settling_steps && o_.start_step == 0)
         {
           // The window opens at the end of settling (shear step 0).
@@ -681,7 +844,7 @@ void PlateShearRun::advance(PlateShearCell &cell, std::uint64_t until)
             std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
           const double eta = el * double(total - k) / double(k);
           *o_.progress << "plate shear: " << (settling ? "settle" : "shear ") << " step " << k
-                       << "/" << total << ", t = " << cell.system().time()
+                       << "/" << total << ", t = " << cell.time()
                        << ", plate z = " << cell.plate_height()
                        << ", P_top = " << cell.force_on_plate().z / cell.area()
                        << " (P0 = " << s_.pressure_set << "), ETA " << std::fixed
@@ -838,6 +1001,7 @@ template <typename IO, typename P> void parameters_io(IO &&field, P &q)
   field(q.settling_speed_limit);
   field(q.exclusion_distance);
   field(q.repartition_every);
+  field(q.insert_intruders_after_settling);
 }
 } // namespace
 
@@ -859,6 +1023,8 @@ void PlateShearCell::save_state(BinaryWriter &out) const
   out.value(force_fixed_intruders_);
   out.vector(intruders_);
   out.vector(tether_force_);
+  out.value(intruders_pending_);
+  out.value(time_offset_);
 }
 
 std::unique_ptr<PlateShearCell> PlateShearCell::restore_state(BinaryReader &in)
@@ -880,6 +1046,8 @@ std::unique_ptr<PlateShearCell> PlateShearCell::restore_state(BinaryReader &in)
   in.value(c->force_fixed_intruders_);
   in.vector(c->intruders_);
   in.vector(c->tether_force_);
+  in.value(c->intruders_pending_);
+  in.value(c->time_offset_);
   c->loaded_from_checkpoint_ = true;
   return c;
 }

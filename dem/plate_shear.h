@@ -86,7 +86,8 @@ struct PlateShearParameters
   /// relative to the mean bulk particle; position z is the height above the
   /// base's centre plane and the tether height z0; NaN x: spread evenly in x,
   /// NaN y: mid-box (y = 0 in 2D). Placed before settling (bulk particles
-  /// that would overlap are removed), so the bed settles around them. Each is
+  /// that would overlap are removed), so the bed settles around them, or
+  /// after it (insert_intruders_after_settling). Each is
   /// its own species (k_n, gamma_n from its pair masses), friction M mu with
   /// bulk and walls, sqrt(M_a M_b) mu between intruders.
   std::vector<IntruderSpec> intruders;
@@ -97,6 +98,12 @@ struct PlateShearParameters
   /// decomposition at the first rebuild this many steps after the last; the
   /// bed compacts while settling, so the start's cuts drift). 0: never.
   std::uint64_t repartition_every = 0;
+  /// false: intruders are placed in the loose inserted packing, which
+  /// settles around them (and carries them down). true: the bed settles
+  /// without them; at the end of settling (PlateShearRun) each is placed at
+  /// its position, z = z0, and the bulk particles that overlap it are
+  /// removed (insert_intruders()).
+  bool insert_intruders_after_settling = false;
 };
 
 /// Throws std::invalid_argument naming the offending parameter.
@@ -133,6 +140,20 @@ public:
   void distribute(const std::function<std::shared_ptr<ParticleExchange>()> &make_exchange);
   /// Whether this rank writes results (rank 0, or serial).
   bool is_root() const;
+
+  /// Intruders set to be inserted after settling and not yet in the system.
+  bool intruders_pending() const { return intruders_pending_; }
+  /// Places the pending intruders at their positions (z = z0) in the
+  /// current (settled) bed: bulk particles overlapping one (centre distance
+  /// < r_p + r_i, periodic) are removed, an overlap with the base or the
+  /// plate is an error (std::invalid_argument); each intruder takes the
+  /// mean velocity of the bulk in |z - z0| < r_p. The system is rebuilt
+  /// from the full state (on several ranks gathered by id and distributed
+  /// anew): contact springs start unstretched, the cell's time() goes on.
+  /// Collective. Returns the number of bulk particles removed.
+  std::size_t insert_intruders();
+  /// Time since the start (system().time() restarts at an insertion).
+  double time() const { return time_offset_ + system_->time(); }
 
   const DemSystem &system() const { return *system_; }
   const PlateShearParameters &parameters() const { return parameters_; }
@@ -177,6 +198,7 @@ private:
   /// Force sums of the bulk on the base, the plate and fixed intruders and
   /// the tethers' forces, over all ranks (one reduction per step).
   void sum_wall_forces();
+  void add_tethers();
 
   PlateShearParameters parameters_;
   std::unique_ptr<DemSystem> system_;
@@ -191,6 +213,9 @@ private:
   /// Restored by read_plate_checkpoint (distribute() then continues the
   /// rank file's decomposition instead of distributing anew).
   bool loaded_from_checkpoint_ = false;
+  bool intruders_pending_ = false;
+  double time_offset_ = 0.0;
+  std::function<std::shared_ptr<ParticleExchange>()> make_exchange_;
 };
 
 struct PlateShearRunOptions

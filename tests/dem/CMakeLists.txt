@@ -46,7 +46,8 @@ endif()
 
 # The 3D plate-shear cell on 1 and 2 ranks (same trajectory to 6 digits over
 # the first 5000 steps, same statistics within their intervals afterwards,
-# P_top = P0 on 2 ranks), a 2-rank checkpoint + restart equal to one run, and
+# P_top = P0 on 2 ranks), a 2-rank checkpoint + restart equal to one run
+# (with an intruder inserted after settling, before the checkpoint), and
 # the 2D cell refused on 2 ranks. A small, soft (t_c = 0.01) 8 x 8 cell under
 # P0 = 20 that settles in 10000 steps (light plate, settling speed 5).
 if(GRANFLOW_MPIEXEC)
@@ -68,7 +69,9 @@ if(GRANFLOW_MPIEXEC)
     COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/plate_shear_mpi_restart.py
       ${GRANFLOW_MPIEXEC} $<TARGET_FILE:granflow> ${PROJECT_SOURCE_DIR}/scenes/dpm_plate_shear.prm
       ${CMAKE_CURRENT_BINARY_DIR}/plate_shear_mpi_restart ${_plate_mpi_cell}
-      --set "Particles/Repartition every=1000" --set "Measurements/Start step=500")
+      --set "Particles/Repartition every=1000" --set "Measurements/Start step=500"
+      --set "Intruders/Intruders=S=2,mode=tethered,k=200,z=3"
+      --set "Intruders/Insert intruders=after settling")
   set_tests_properties(dem.plate_shear_mpi_restart PROPERTIES TIMEOUT 120 PROCESSORS 2
     LABELS dem PASS_REGULAR_EXPRESSION "PASS")
   add_test(NAME dem.plate_shear_2d_refuses_ranks

@@ -38,7 +38,10 @@ run("piece", shear, "--set",
     f"Particles/Restart from={os.path.join(piece, 'checkpoint.bin')}")
 
 failures = []
-for f in ("summary.csv", "profile.csv", "plate_timeseries.csv"):
+files = ["summary.csv", "profile.csv", "plate_timeseries.csv"]
+if os.path.exists(os.path.join(whole, "intruders.csv")):
+    files.append("intruders.csv")
+for f in files:
     a = open(os.path.join(whole, f)).read()
     b = open(os.path.join(piece, f)).read()
     same = a == b

@@ -290,3 +290,112 @@ TEST(PlateShear, RestartContinuesBitForBit)
   other.sample_interval = 20;
   EXPECT_THROW(read_plate_checkpoint(path, other), CheckpointError);
 }
+
+// Intruders inserted after settling (PlateShearParameters::
+// insert_intruders_after_settling): the bed settles without them, then each
+// is placed at z0 in the settled bed with the overlapping bulk particles
+// removed. The tethered intruder then stays at z0 within what its spring
+// allows, the run does not blow up, and every force stays accounted for.
+TEST(PlateShear, IntruderInsertedAfterSettlingStaysAtItsTetherHeight)
+{
+  PlateShearParameters q = small_cell(3);
+  q.length_x = q.length_y = 5.0; // room for S = 2 (2 r_p + skin < L / 2)
+  q.n_particles = 230;
+  q.exclusion_distance = 1.0; // leaves bulk outside it in the 5 x 5 box (the lag)
+  const double z0 = 4.0, k_s = 200.0;
+  q.intruders.push_back(parse_intruder_spec("S=2,D=1,M=1,mode=tethered,k=200,z=4"));
+  q.insert_intruders_after_settling = true;
+  PlateShearCell cell(q);
+  EXPECT_TRUE(cell.intruders_pending());
+  EXPECT_EQ(cell.n_bulk(), q.n_particles) << "nothing removed before settling";
+  for (std::size_t i = 0; i < cell.system().particles().size(); ++i)
+    EXPECT_LT(cell.system().particles().species[i], 3u) << "no intruder in the settling bed";
+
+  PlateShearRunOptions o;
+  o.settling_steps = 40000;
+  o.shear_steps = 40000;
+  o.start_step = 10000;
+  PlateShearRun run(cell, o);
+  run.advance(cell, o.settling_steps);
+  EXPECT_TRUE(cell.intruders_pending());
+  const double t_settled = cell.time();
+  const double h_settled = cell.plate_height();
+  ASSERT_LT(z0 + 1.0, h_settled - 0.85) << "z0 must lie inside the settled bed";
+  run.advance(cell, o.settling_steps + 1); // inserts, then one step
+  ASSERT_FALSE(cell.intruders_pending());
+  EXPECT_NEAR(cell.time(), t_settled + cell.time_step(), 1e-12) << "the clock goes on";
+  EXPECT_LT(cell.n_bulk(), q.n_particles) << "bulk particles in the intruder's way are removed";
+  const Intruder &it = cell.intruders()[0];
+  const ParticleState &p = cell.system().particles();
+  std::size_t at = p.size();
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (p.id[i] == it.id)
+      at = i;
+  ASSERT_LT(at, p.size());
+  EXPECT_NEAR(p.position[at].z, z0, 1e-3) << "placed at z0";
+  // No overlap at placement: after one step at most what one step of the
+  // bulk's settled jiggling gives.
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (i != at)
+      {
+        Vec3 d = p.position[i] - p.position[at];
+        d.x -= q.length_x * std::round(d.x / q.length_x);
+        d.y -= q.length_y * std::round(d.y / q.length_y);
+        EXPECT_GT(norm(d) - p.radius[i] - it.radius, -1e-3) << "particle " << p.id[i];
+      }
+
+  run.advance(cell, run.total_steps());
+  const PlateShearSummary s = run.summary(cell);
+  EXPECT_LT(norm(s.momentum_residual), 1e-9 * q.plate_pressure);
+  EXPECT_EQ(s.n_bulk, cell.n_bulk());
+  ASSERT_EQ(s.intruders.size(), 1u);
+  const PlateIntruderSummary &is = s.intruders[0];
+  EXPECT_NEAR(is.spring_force.mean(), -k_s * (is.z.mean() - z0),
+              1e-9 * std::fabs(is.spring_force.mean()) + 1e-9);
+  // The spring holds it at z0 against its weight and the bed's push: the
+  // mean offset is the mean net force over k_s; here a few F_gz at most
+  // (placed before settling, the bed carries an intruder down by ~1 d_b,
+  // plate_shear.md).
+  EXPECT_LT(std::fabs(is.z.mean() - z0), 3.0 * is.weight_z / k_s + 0.05)
+    << "<z> = " << is.z.mean() << ", F_sp = " << is.spring_force.mean();
+  EXPECT_TRUE(std::isfinite(is.lag));
+}
+
+// A checkpoint written while intruders still wait for the end of settling:
+// the restarted run inserts them at the same step and continues bit for bit.
+TEST(PlateShear, RestartBeforeInsertionAfterSettlingContinuesBitForBit)
+{
+  PlateShearParameters q = small_cell(2);
+  q.intruders.push_back(parse_intruder_spec("S=2,mode=tethered,k=100,z=4"));
+  q.insert_intruders_after_settling = true;
+  PlateShearRunOptions o;
+  o.settling_steps = 3000;
+  o.shear_steps = 3000;
+  o.start_step = 1000;
+
+  PlateShearCell a(q);
+  PlateShearRun run_a(a, o);
+  run_a.advance(a, run_a.total_steps());
+  const PlateShearSummary sa = run_a.summary(a);
+
+  const std::string path = ::testing::TempDir() + "plate_restart_pending.ckpt";
+  {
+    PlateShearCell b(q);
+    PlateShearRun run_b(b, o);
+    run_b.advance(b, 2500);
+    ASSERT_TRUE(b.intruders_pending());
+    write_plate_checkpoint(path, b, run_b);
+  }
+  PlateShearRestart r = read_plate_checkpoint(path, o);
+  EXPECT_TRUE(r.cell->intruders_pending());
+  r.run->advance(*r.cell, r.run->total_steps());
+  const PlateShearSummary sb = r.run->summary(*r.cell);
+  EXPECT_FALSE(r.cell->intruders_pending());
+  EXPECT_EQ(a.time(), r.cell->time());
+  EXPECT_EQ(a.plate_height(), r.cell->plate_height());
+  EXPECT_EQ(sa.n_bulk, sb.n_bulk);
+  EXPECT_EQ(sa.P_top.mean(), sb.P_top.mean());
+  ASSERT_EQ(sb.intruders.size(), 1u);
+  EXPECT_EQ(sa.intruders[0].z.mean(), sb.intruders[0].z.mean());
+  EXPECT_EQ(sa.intruders[0].spring_force.mean(), sb.intruders[0].spring_force.mean());
+}
