@@ -46,7 +46,7 @@ endif()
 add_library(granflow_dem_scene STATIC
   intruder_monitor.cc
   chute_scene.cc)
-target_link_libraries(granflow_dem_scene PUBLIC granflow_dem granflow_dem_voronoi)
+target_link_libraries(granflow_dem_scene PUBLIC granflow_dem granflow_dem_voronoi granflow_dem_cg)
 granflow_dem_setup_target(granflow_dem_scene)
 
 add_executable(granflow_dem_chute chute_main.cc)
@@ -67,7 +67,7 @@ target_link_libraries(granflow_dem_parallel granflow_dem)
 deal_ii_setup_target(granflow_dem_parallel)
 
 # Coarse graining of particle data into continuum fields (coarse_graining.h).
-add_library(granflow_dem_cg STATIC coarse_graining.cc)
+add_library(granflow_dem_cg STATIC coarse_graining.cc cg_depth_profile.cc)
 target_link_libraries(granflow_dem_cg PUBLIC granflow_dem)
 granflow_dem_setup_target(granflow_dem_cg)
 

@@ -6,6 +6,7 @@
 #include "dem/command_line.h"
 #include "dem/checkpoint.h"
 #include "dem/chute.h"
+#include "dem/cg_depth_profile.h"
 #include "dem/coarse_graining.h"
 #include "dem/lammps_data.h"
 #include "dem/power_voronoi.h"
@@ -161,9 +162,13 @@ int main(int argc, char **argv)
           }
       const double z_lo = -1.0, z_hi = std::ceil(z_top + 3.0);
       const cg::KernelType kt = cg::parse_kernel_type(kernel);
-      const cg::CoarseGrainer profile(cg::depth_profile_grid(sys.domain(), z_lo, z_hi, dz),
-                                      sys.domain(), kt, width);
-      cg::TimeAveragedFields profile_avg(profile);
+      cg::DepthProfileOptions profile_options;
+      profile_options.kernel = kt;
+      profile_options.width = width;
+      profile_options.dz = dz;
+      profile_options.z_lo = z_lo;
+      profile_options.z_hi = z_hi;
+      cg::DepthProfile profile(sys, profile_options);
       std::unique_ptr<cg::CoarseGrainer> box;
       std::unique_ptr<cg::TimeAveragedFields> box_avg;
       if (box_h > 0.0)
@@ -194,7 +199,7 @@ int main(int argc, char **argv)
           done += chunk;
           if (sys.steps_done() >= start && chunk == every)
             {
-              profile_avg.add(sys);
+              profile.add(sys);
               if (box_avg)
                 box_avg->add(sys);
             }
@@ -250,7 +255,7 @@ int main(int argc, char **argv)
       if (!save_path.empty())
         write_checkpoint(save_path, sys);
       std::ofstream prof(prefix + "_profile.csv");
-      cg::write_csv(prof, profile.grid(), profile_avg.mean());
+      profile.write_csv(prof);
       if (box_avg)
         {
           std::ofstream bo(prefix + "_box.csv");
@@ -268,11 +273,11 @@ int main(int argc, char **argv)
           << "seconds_per_step " << step_seconds / n_steps << "\n"
           << "cg_kernel " << kernel << "\ncg_width " << width << "\n"
           << "cg_start_step " << start << "\ncg_every " << every << "\n"
-          << "cg_snapshots " << profile_avg.n_snapshots() << "\n"
+          << "cg_snapshots " << profile.n_snapshots() << "\n"
           << "cg_profile_contacts_seconds_per_snapshot "
-          << (profile_avg.n_snapshots() ? profile_avg.snapshot_seconds() / profile_avg.n_snapshots() : 0.0) << "\n"
+          << (profile.n_snapshots() ? profile.average().snapshot_seconds() / profile.n_snapshots() : 0.0) << "\n"
           << "cg_profile_grid_seconds_per_snapshot "
-          << (profile_avg.n_snapshots() ? profile_avg.evaluate_seconds() / profile_avg.n_snapshots() : 0.0) << "\n";
+          << (profile.n_snapshots() ? profile.average().evaluate_seconds() / profile.n_snapshots() : 0.0) << "\n";
       if (box_avg && box_avg->n_snapshots() > 0)
         sum << "cg_box_points " << box->grid().size() << "\n"
             << "cg_box_grid_seconds_per_snapshot " << box_avg->evaluate_seconds() / box_avg->n_snapshots() << "\n";

@@ -88,6 +88,21 @@ ChuteSceneResult run_chute_scene(const ChuteSceneSettings &s, std::ostream *flow
         }
     }
 
+  std::unique_ptr<cg::DepthProfile> profile;
+  if (!s.cg_profile_csv.empty())
+    {
+      if (!system->is_set_up())
+        system->setup(); // distributes the particles on several ranks
+      profile = std::make_unique<cg::DepthProfile>(*system, s.coarse_graining);
+    }
+  auto write_profile = [&]() {
+    if (!profile || !root)
+      return;
+    std::ostringstream o;
+    profile->write_csv(o);
+    write_file_atomically(s.cg_profile_csv, o.str());
+  };
+
   std::ofstream flow_file, timeseries_file;
   RunOptions opt;
   opt.n_steps = s.n_steps;
@@ -122,6 +137,12 @@ ChuteSceneResult run_chute_scene(const ChuteSceneSettings &s, std::ostream *flow
             monitor.observe(*snapshot);
         };
     }
+  if (profile)
+    opt.after_step = [&, monitor_step = opt.after_step](const DemSystem &sys) {
+      if (monitor_step)
+        monitor_step(sys);
+      profile->observe(sys); // collective on several ranks, on every rank alike
+    };
   opt.checkpoint_every = s.checkpoint.every;
   opt.checkpoint_path = s.checkpoint.path;
   if (have_monitor)
@@ -129,6 +150,7 @@ ChuteSceneResult run_chute_scene(const ChuteSceneSettings &s, std::ostream *flow
   opt.after_checkpoint = [&](const DemSystem &) {
     if (have_monitor && root)
       write_results(s, monitor);
+    write_profile();
     if (timeseries_file.is_open())
       timeseries_file.flush();
   };
@@ -148,6 +170,9 @@ ChuteSceneResult run_chute_scene(const ChuteSceneSettings &s, std::ostream *flow
             result.results.push_back(monitor.result(k));
         }
     }
+  write_profile();
+  if (profile)
+    result.n_profile_snapshots = profile->n_snapshots();
   result.final_step = system->steps_done();
   return result;
 }

@@ -5,6 +5,7 @@
 #ifndef GRANFLOW_DEM_CHUTE_SCENE_H
 #define GRANFLOW_DEM_CHUTE_SCENE_H
 
+#include "dem/cg_depth_profile.h"
 #include "dem/chute.h"
 #include "dem/intruder.h"
 #include "dem/intruder_monitor.h"
@@ -49,6 +50,11 @@ struct ChuteSceneSettings
   std::string measurements_csv;
   std::string profile_csv;
   std::string timeseries_csv;
+  /// Time-averaged coarse-grained depth profile (cg_depth_profile.h) of the
+  /// snapshots this run takes (a restart averages anew), written to
+  /// cg_profile_csv at every checkpoint and at the end; empty: off.
+  cg::DepthProfileOptions coarse_graining;
+  std::string cg_profile_csv;
   /// Several MPI ranks: the engine that distributes the particles
   /// (particle_handler_exchange.h). Every rank calls run_chute_scene with the
   /// same settings; rank 0 writes the result files and the log, each rank
@@ -65,6 +71,8 @@ struct ChuteSceneResult
   bool restarted = false;
   std::vector<Intruder> intruders;
   std::vector<IntruderResult> results;
+  /// Coarse-graining snapshots averaged into ChuteSceneSettings::cg_profile_csv.
+  std::size_t n_profile_snapshots = 0;
 };
 
 /// Runs the scene. Flow samples go to settings.flow_csv, else to `flow_out`

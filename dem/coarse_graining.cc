@@ -484,7 +484,7 @@ Fields CoarseGrainer::evaluate(const Snapshot &s) const
   f.resize(grid_.size());
   const Vec3 reach{c, c, c};
 
-  for (std::size_t i = 0; i < p.size(); ++i)
+  for (std::size_t i = 0; i < std::min(p.size(), s.n_owned); ++i)
     {
       if (p.fixed[i])
         continue;
@@ -556,24 +556,30 @@ Snapshot take_snapshot(const DemSystem &system)
   const NeighbourList &list = system.neighbour_list();
   const SpeciesTable &species = system.species();
   const std::size_t n = p.size();
+  const std::size_t n_own = system.n_owned();
   Snapshot s;
   s.particles = &p;
+  s.n_owned = n_own;
   s.external_force.assign(n, Vec3{});
 
-  // The force evaluation of a step saw the half-step velocities.
+  // The force evaluation of a step saw the half-step velocities: the owned
+  // particles' are v - dt/2 F/m; a ghost's velocity is the one its owner
+  // sent in the step's ghost update, after its first half kick.
   const double hdt = system.steps_done() > 0 ? 0.5 * system.settings().time_step : 0.0;
   std::vector<Vec3> v(n), w(n);
   for (std::size_t i = 0; i < n; ++i)
     {
-      v[i] = p.velocity[i] - (hdt * p.inverse_mass[i]) * p.force[i];
-      w[i] = p.angular_velocity[i] - (hdt * p.inverse_inertia[i]) * p.torque[i];
+      const double h = i < n_own ? hdt : 0.0;
+      v[i] = p.velocity[i] - (h * p.inverse_mass[i]) * p.force[i];
+      w[i] = p.angular_velocity[i] - (h * p.inverse_inertia[i]) * p.torque[i];
     }
   std::vector<Vec3> pair_force(n, Vec3{});
   const std::uint32_t *off = list.offsets();
   const std::uint32_t *ent = list.entries();
   const Vec3 *hist = list.history();
   const auto &shift = list.image_shifts();
-  for (std::size_t i = 0; i < n && list.n_particles() == n; ++i)
+  const std::size_t n_rows = std::min(n, list.n_particles());
+  for (std::size_t i = 0; i < n_rows && (n_own < n || list.n_particles() == n); ++i)
     for (std::uint32_t k = off[i]; k < off[i + 1]; ++k)
       {
         const std::uint32_t j = ent[k] & NeighbourList::index_mask;
@@ -592,6 +598,11 @@ Snapshot take_snapshot(const DemSystem &system)
                                       p.radius[i] * w[i] + p.radius[j] * w[j], 0.0, xi, fn, ft);
         pair_force[i] += fc;
         pair_force[j] -= fc;
+        // A pair across ranks is listed on both: counted where the owned
+        // partner has the smaller id.
+        const bool i_own = i < n_own, j_own = j < n_own;
+        if (!(i_own && j_own) && !(i_own ? p.id[i] < p.id[j] : p.id[j] < p.id[i]))
+          continue;
         Contact ct;
         if (!p.fixed[i])
           {
@@ -614,7 +625,7 @@ Snapshot take_snapshot(const DemSystem &system)
         s.contacts.push_back(ct);
       }
   const Vec3 g = system.settings().gravity;
-  for (std::size_t i = 0; i < n; ++i)
+  for (std::size_t i = 0; i < n_own && i < n; ++i)
     if (!p.fixed[i])
       s.external_force[i] = p.force[i] - p.mass[i] * g - pair_force[i];
   return s;
@@ -626,7 +637,47 @@ void TimeAveragedFields::add(const DemSystem &system)
   const Snapshot s = take_snapshot(system);
   const auto t1 = std::chrono::steady_clock::now();
   snapshot_seconds_ += std::chrono::duration<double>(t1 - t0).count();
-  add(s);
+  if (!system.exchange())
+    {
+      add(s);
+      return;
+    }
+  // Several ranks: each rank's sums, then their sum over the ranks.
+  Fields f = cg_->evaluate(s);
+  const std::size_t m = f.density.size();
+  constexpr std::size_t per_point = 26;
+  std::vector<double> flat(per_point * m);
+  auto pack = [&](bool out) {
+    for (std::size_t g = 0; g < m; ++g)
+      {
+        double *r = &flat[per_point * g];
+        std::size_t c = 0;
+        auto io = [&](double &x) {
+          if (out)
+            r[c++] = x;
+          else
+            x = r[c++];
+        };
+        io(f.density[g]);
+        io(f.volume_fraction[g]);
+        for (int d = 0; d < 3; ++d)
+          io(f.momentum[g][d]);
+        for (double &x : f.momentum_flux[g])
+          io(x);
+        for (double &x : f.contact_stress[g])
+          io(x);
+        for (int d = 0; d < 3; ++d)
+          io(f.boundary_force[g][d]);
+        for (int d = 0; d < 3; ++d)
+          io(f.external_force[g][d]);
+      }
+  };
+  pack(true);
+  system.global_sum(flat.data(), static_cast<unsigned int>(flat.size()));
+  pack(false);
+  sum_.add(f);
+  ++n_;
+  evaluate_seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
 }
 
 void TimeAveragedFields::add(const Snapshot &snapshot)

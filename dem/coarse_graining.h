@@ -149,6 +149,10 @@ struct Contact
 struct Snapshot
 {
   const ParticleState *particles = nullptr;
+  /// Particles [0, n_owned) are this rank's own; the rest are ghosts
+  /// (several MPI ranks): contacts may reach them, their mass is counted on
+  /// their owner. Serial: all.
+  std::size_t n_owned = static_cast<std::size_t>(-1);
   std::vector<Contact> contacts;
   std::vector<Vec3> external_force;
 };
@@ -158,7 +162,10 @@ struct Snapshot
 /// velocities v - dt/2 F/m (and omega likewise) that the force evaluation
 /// used, so that gravity + the pair forces + external_force reproduce every
 /// particle's stored force to round-off. Flat-wall and tether forces end up
-/// in external_force.
+/// in external_force. On several ranks (system.exchange() set): the rank's
+/// owned particles, and each contact once over all ranks (a pair across
+/// ranks on the rank owning the smaller id); ghosts carry the half-step
+/// velocities of the last ghost update, which the force evaluation used.
 Snapshot take_snapshot(const DemSystem &system);
 
 /// Instantaneous fields on a grid (sums of one snapshot) or their time average.
@@ -220,6 +227,8 @@ class TimeAveragedFields
 public:
   explicit TimeAveragedFields(const CoarseGrainer &cg) : cg_(&cg) { sum_.resize(cg.grid().size()); }
 
+  /// On several ranks: collective, the fields are summed over the ranks
+  /// (every rank then holds the same average).
   void add(const DemSystem &system);
   void add(const Snapshot &snapshot);
   std::size_t n_snapshots() const { return n_; }

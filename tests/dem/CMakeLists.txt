@@ -44,6 +44,23 @@ if(GRANFLOW_MPIEXEC AND EXISTS "${GRANFLOW_PEER_CHUTE_DIR}/chute_settled.data")
   set_tests_properties(dem.mpi_chute_ranks PROPERTIES TIMEOUT 300 PROCESSORS 2)
 endif()
 
+# The dpm_chute scene's coarse-grained depth profile (subsection Coarse
+# graining): vertical and shear stress = weight per area above, mass, bulk
+# phi (8000 steps, ~7 s); the same profile on 1 and 2 ranks (300 steps).
+if(GRANFLOW_MPIEXEC AND EXISTS "${GRANFLOW_PEER_CHUTE_DIR}/chute_settled.data")
+  find_package(Python3 COMPONENTS Interpreter REQUIRED)
+  foreach(mode balance ranks)
+    add_test(NAME dem.chute_cg_profile_${mode}
+      COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/chute_cg_profile.py ${mode}
+        ${GRANFLOW_MPIEXEC} $<TARGET_FILE:granflow> ${PROJECT_SOURCE_DIR}/scenes/dpm_chute.prm
+        ${GRANFLOW_PEER_CHUTE_DIR}/chute_settled.data
+        ${CMAKE_CURRENT_BINARY_DIR}/chute_cg_profile_${mode})
+    set_tests_properties(dem.chute_cg_profile_${mode} PROPERTIES TIMEOUT 120 LABELS dem
+      PASS_REGULAR_EXPRESSION "PASS")
+  endforeach()
+  set_tests_properties(dem.chute_cg_profile_ranks PROPERTIES PROCESSORS 2)
+endif()
+
 # The 3D plate-shear cell on 1 and 2 ranks (same trajectory to 6 digits over
 # the first 5000 steps, same statistics within their intervals afterwards,
 # P_top = P0 on 2 ranks), a 2-rank checkpoint + restart equal to one run
