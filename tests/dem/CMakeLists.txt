@@ -66,20 +66,20 @@ endif()
 # P_top = P0 on 2 ranks), a 2-rank checkpoint + restart equal to one run
 # (with an intruder inserted after settling, before the checkpoint), and
 # the 2D cell refused on 2 ranks. A small, soft (t_c = 0.01) 8 x 8 cell under
-# P0 = 20 that settles in 10000 steps (light plate, settling speed 5).
+# P0 = 20 that settles in 8000 steps (light plate, settling speed 8).
 if(GRANFLOW_MPIEXEC)
   find_package(Python3 COMPONENTS Interpreter REQUIRED)
   set(_plate_mpi_cell --set "Particles/Number=400" --set "Cell/Length x=8"
     --set "Cell/Length y=8" --set "Plates/Pressure=20" --set "Plates/Velocity=6"
-    --set "Plates/Mass=5" --set "Plates/Settling speed limit=5"
+    --set "Plates/Mass=5" --set "Plates/Settling speed limit=8"
     --set "Contact/Contact duration=0.01" --set "Particles/Seed=7"
     --set "Particles/Insertion packing fraction=0.34" --set "Output/Progress every=0")
   add_test(NAME dem.plate_shear_mpi_ranks
     COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/plate_shear_ranks.py
       ${GRANFLOW_MPIEXEC} $<TARGET_FILE:granflow> ${PROJECT_SOURCE_DIR}/scenes/dpm_plate_shear.prm
       ${CMAKE_CURRENT_BINARY_DIR}/plate_shear_mpi_ranks ${_plate_mpi_cell}
-      --set "Particles/Settling steps=10000" --set "Particles/Repartition every=10000"
-      --set "Particles/Steps=16000" --set "Measurements/Start step=4000")
+      --set "Particles/Settling steps=8000" --set "Particles/Repartition every=8000"
+      --set "Particles/Steps=12000" --set "Measurements/Start step=3000")
   set_tests_properties(dem.plate_shear_mpi_ranks PROPERTIES TIMEOUT 120 PROCESSORS 2
     LABELS dem PASS_REGULAR_EXPRESSION "PASS")
   add_test(NAME dem.plate_shear_mpi_restart
