@@ -107,7 +107,7 @@ namespace granflow
     /// from refits of profiles drawn within each bin's interval (parametric
     /// bootstrap, 400 draws, normal bins).
     void write_band_fit(const std::string &path, const std::vector<dem::OmegaBin> &top,
-                        double surface, std::ostream &log)
+                        double surface, double packing_fraction, std::ostream &log)
     {
       std::vector<double> r, omega, sd;
       for (const auto &b : top)
@@ -146,6 +146,7 @@ namespace granflow
       out << "residual_rms," << fit.residual_symmetric << ",\n";
       out << "n_points," << fit.n_points << ",\n";
       out << "surface_height," << surface << ",\n";
+      out << "packing_fraction," << packing_fraction << ",\n";
       if (fit.valid)
         log << "split-bottom wedge: top layer erf fit R_c = " << fit.centre << " +- "
             << ci(sc, sc2) << ", W = " << fit.width << " +- " << ci(sw, sw2)
@@ -253,9 +254,10 @@ namespace granflow
       dem::write_omega_profile(out, cell->profile(), true);
     }
     write_band_fit(dir + "/band_fit.csv", cell->top_profile(), cell->surface_height(),
-                   std::cout);
+                   cell->packing_fraction(), std::cout);
     std::cout << "split-bottom wedge: " << cell->n_samples() << " samples, surface at z = "
-              << cell->surface_height() << ", " << cell->wall_seconds()
+              << cell->surface_height() << ", bed packing fraction "
+              << cell->packing_fraction() << ", " << cell->wall_seconds()
               << " s of stepping; results in " << dir
               << "/ (top_omega.csv, omega_profiles.csv, band_fit.csv, particles_final.vtu)"
               << std::endl;

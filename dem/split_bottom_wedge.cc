@@ -241,7 +241,7 @@ void SplitBottomWedge::build()
     }
   top_count_.assign(top_.size(), 0.0);
   bin_count_.assign(bins_.size(), 0.0);
-  surface_ = std::numeric_limits<double>::quiet_NaN();
+  surface_ = packing_fraction_ = std::numeric_limits<double>::quiet_NaN();
 }
 
 void SplitBottomWedge::finish_settling()
@@ -272,6 +272,21 @@ void SplitBottomWedge::finish_settling()
   require(!heights.empty(), "no bulk particle is left in the cell after settling");
   std::nth_element(heights.begin(), heights.begin() + heights.size() / 2, heights.end());
   surface_ = heights[heights.size() / 2];
+
+  const double d = q_.diameter;
+  const double r0 = q_.inner_radius + 3.0 * d, r1 = q_.outer_radius - 3.0 * d;
+  const double z0 = 1.5 * d, z1 = surface_ - 1.5 * d;
+  double volume = 0.0;
+  for (std::size_t i = 0; i < system_->n_owned(); ++i)
+    {
+      const Vec3 &x = p.position[i];
+      const double r = std::hypot(x.x, x.y);
+      if (!p.fixed[i] && r > r0 && r < r1 && x.z > z0 && x.z < z1)
+        volume += 4.0 / 3.0 * M_PI * std::pow(p.radius[i], 3);
+    }
+  packing_fraction_ = z1 > z0 ? volume / (0.5 * q_.wedge_angle * M_PI / 180.0 *
+                                          (r1 * r1 - r0 * r0) * (z1 - z0))
+                              : std::numeric_limits<double>::quiet_NaN();
   system_->set_group_rotation(turning_species, q_.omega);
 }
 
@@ -372,6 +387,7 @@ void SplitBottomWedge::write_checkpoint(const std::string &path) const
     out.value(o_);
     out.value<std::uint64_t>(n_bulk_);
     out.value(surface_);
+    out.value(packing_fraction_);
     out.value(n_r_);
     out.value(n_z_);
     out.value(k_);
@@ -402,6 +418,7 @@ std::unique_ptr<SplitBottomWedge> SplitBottomWedge::read_checkpoint(const std::s
       in.value(w->o_);
       w->n_bulk_ = static_cast<std::size_t>(in.value<std::uint64_t>());
       in.value(w->surface_);
+      in.value(w->packing_fraction_);
       in.value(w->n_r_);
       in.value(w->n_z_);
       in.value(w->k_);

@@ -120,6 +120,10 @@ public:
   /// Surface height of the settled bed (mean of the highest 5 % of bulk
   /// centres per radial bin, plus a radius); NaN before settling ends.
   double surface_height() const { return surface_; }
+  /// Packing fraction of the settled bed away from the walls (centres in
+  /// R_i + 3 d_b < r < R_o - 3 d_b, 1.5 d_b < z < surface - 1.5 d_b, whole
+  /// particle volumes over the region's); NaN before settling ends.
+  double packing_fraction() const { return packing_fraction_; }
   std::uint64_t n_samples() const { return n_samples_; }
   /// omega(r) of the top layer and omega(r, z) (radial bins within each
   /// height bin, lowest first).
@@ -145,7 +149,7 @@ private:
   SplitBottomWedgeRunOptions o_;
   std::unique_ptr<DemSystem> system_;
   std::size_t n_bulk_ = 0;
-  double surface_ = 0.0;
+  double surface_ = 0.0, packing_fraction_ = 0.0;
   unsigned int n_r_ = 0, n_z_ = 0;
   std::vector<OmegaBin> top_, bins_;
   std::vector<double> top_count_, bin_count_;
