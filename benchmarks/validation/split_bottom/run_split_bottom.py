@@ -269,8 +269,23 @@ def main():
                    key=lambda k: abs(float(k[7:]) - f_top))
         nfit = erf_fit(np.array([float(r["r"]) for r in nrows]),
                        np.array([float(r[ncol]) for r in nrows]), 0.02)
-        rate_line = (f"Rate check: the same wedge at Omega = {a.rate_check} (twice the strain over "
-                     f"the run) gives at the top R_c = {fr[0]:.2f} ± {fr[1]:.2f}, W = {fr[2]:.2f} ± "
+        def turned(prm_path):
+            """Outer-wall turn (rad) at the start and end of the sampled window."""
+            kv = {}
+            for line in open(prm_path):
+                t = line.split("#")[0].strip()
+                if t.startswith("set"):
+                    k, v = t[3:].split("=", 1)
+                    kv[k.strip()] = v.strip()
+            dt = float(kv["Time step"]) if float(kv["Time step"]) > 0 else \
+                float(kv["Contact duration"]) / 50
+            w = float(kv["Omega"])
+            return w * dt * float(kv["Start step"]), w * dt * float(kv["Steps"])
+        t_main = turned(os.path.join(dpm_dir, "parameters.prm"))
+        t_rate = turned(os.path.join(rate_dir, "parameters.prm"))
+        rate_line = (f"Rate check: the same wedge at Omega = {a.rate_check}, sampled while the outer "
+                     f"wall turned from {t_rate[0]:.2f} to {t_rate[1]:.2f} rad (the main run: "
+                     f"{t_main[0]:.2f} to {t_main[1]:.2f} rad), gives at the top R_c = {fr[0]:.2f} ± {fr[1]:.2f}, W = {fr[2]:.2f} ± "
                      f"{fr[3]:.2f}; rms difference of omega(r) from the Omega = {omega_set} run "
                      f"{float(np.sqrt(np.mean(d ** 2))):.3f} (bed packing fraction "
                      f"{float(rfit['packing_fraction']['value']):.3f} measured there); the "
