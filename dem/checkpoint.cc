@@ -14,7 +14,7 @@ namespace granflow::dem
 namespace
 {
 // 2: parallel section (owned count, decomposition) after the system.
-constexpr std::uint32_t format_version = 3; // 3: Domain::wedge_angle
+constexpr std::uint32_t format_version = 4; // 3: Domain::wedge_angle; 4: wall velocities
 constexpr std::uint32_t endian_marker = 0x01020304u;
 
 void sync_path(const std::string &path, bool directory)

@@ -55,9 +55,20 @@ void DemSystem::add_wall(const PlaneWall &wall)
     throw std::invalid_argument("granflow::dem: wall normal must be non-zero");
   w.normal *= 1.0 / len;
   walls_.push_back(w);
+  wall_velocity_.emplace_back();
+  wall_force_.emplace_back();
   wall_history_.emplace_back(p_.size(), Vec3{});
   wall_candidates_.emplace_back();
   needs_setup_ = true;
+}
+
+void DemSystem::move_wall(std::size_t w, const Vec3 &point, const Vec3 &velocity)
+{
+  if (w >= walls_.size() || !is_finite(point) || !is_finite(velocity))
+    throw std::invalid_argument("granflow::dem: move_wall needs an existing wall and a finite "
+                                "point and velocity");
+  walls_[w].point = point;
+  wall_velocity_[w] = velocity;
 }
 
 void DemSystem::add_vertical_tether(std::int64_t id, double stiffness, double z0)
@@ -227,8 +238,8 @@ void DemSystem::summarise_tracked()
           Vec3 xi = wall_history_[wi_][me];
           double fn;
           Vec3 ft;
-          contact_force(wall.constants, wall.normal, rad[me] - dist, v[me], rad[me] * w[me], 0.0,
-                        xi, fn, ft);
+          contact_force(wall.constants, wall.normal, rad[me] - dist, v[me] - wall_velocity_[wi_],
+                        rad[me] * w[me], 0.0, xi, fn, ft);
           sum.normal_force += fn * wall.normal;
           sum.tangential_force += ft;
           sum.torque -= rad[me] * cross(wall.normal, ft);
@@ -442,6 +453,8 @@ std::unique_ptr<DemSystem> DemSystem::gather_snapshot() const
     }
   auto snap = std::make_unique<DemSystem>(std::move(q), domain_, species_, settings_);
   snap->walls_ = walls_;
+  snap->wall_velocity_ = wall_velocity_;
+  snap->wall_force_.assign(walls_.size(), Vec3{});
   snap->tethers_ = tethers_;
   snap->tracked_ids_ = tracked_ids_;
   snap->tracked_summary_.assign(tracked_ids_.size(), ContactSummary{});
@@ -770,6 +783,8 @@ void DemSystem::compute_forces(double dt_history)
   for (std::size_t wi_ = 0; wi_ < walls_.size(); ++wi_)
     {
       const PlaneWall &wall = walls_[wi_];
+      const Vec3 u = wall_velocity_[wi_];
+      Vec3 on_wall;
       Vec3 *wh = wall_history_[wi_].data();
       for (const std::uint32_t i : wall_candidates_[wi_])
         {
@@ -789,11 +804,13 @@ void DemSystem::compute_forces(double dt_history)
             }
           double fn;
           Vec3 ft;
-          const Vec3 fc = contact_force(wall.constants, wall.normal, delta, v[i],
+          const Vec3 fc = contact_force(wall.constants, wall.normal, delta, v[i] - u,
                                         rad[i] * w[i], dt_history, wh[i], fn, ft);
           f[i] += fc;
+          on_wall -= fc;
           t[i] -= rad[i] * cross(wall.normal, ft);
         }
+      wall_force_[wi_] = on_wall;
     }
   if (has_rolling_resistance())
     apply_rolling_resistance();
@@ -1094,6 +1111,7 @@ void DemSystem::save(BinaryWriter &out) const
   out.vector(p_.id);
   out.tag("WALLS   ");
   out.vector(walls_);
+  out.vector(wall_velocity_);
   for (std::size_t w = 0; w < walls_.size(); ++w)
     {
       out.vector(wall_history_[w]);
@@ -1160,6 +1178,10 @@ DemSystem DemSystem::load(BinaryReader &in)
   DemSystem sys(std::move(p), domain, species, settings);
   in.tag("WALLS   ");
   in.vector(sys.walls_);
+  in.vector(sys.wall_velocity_);
+  if (sys.wall_velocity_.size() != sys.walls_.size())
+    in.fail("wall velocities of the wrong length");
+  sys.wall_force_.assign(sys.walls_.size(), Vec3{});
   sys.wall_history_.resize(sys.walls_.size());
   sys.wall_candidates_.resize(sys.walls_.size());
   for (std::size_t w = 0; w < sys.walls_.size(); ++w)

@@ -90,6 +90,17 @@ public:
             const DemSettings &settings);
 
   void add_wall(const PlaneWall &wall);
+  /// A moving wall (e.g. the flat wall of a moving rough plate):
+  /// walls()[w] gets `point` and, from the next force evaluation on,
+  /// `velocity` (contacts see the particle's velocity relative to the wall;
+  /// saved in checkpoints). The owner moves it before each step; a wall
+  /// that moves must move with a group that triggers rebuilds at the same
+  /// rate (set_group_velocity), or by less than skin/2 between rebuilds.
+  void move_wall(std::size_t w, const Vec3 &point, const Vec3 &velocity);
+  const std::vector<PlaneWall> &walls() const { return walls_; }
+  /// Summed contact force of this rank's owned particles on walls()[w] at
+  /// the last force evaluation (zero after a load, until the next step).
+  const Vec3 &wall_force(std::size_t w) const { return wall_force_.at(w); }
 
   /// Tethers particle `id` vertically (see VerticalTether). The particle must
   /// not be fixed; for an infinite stiffness it is moved to z0 with v_z = 0.
@@ -229,6 +240,7 @@ private:
   DemSettings settings_;
   NeighbourList list_;
   std::vector<PlaneWall> walls_;
+  std::vector<Vec3> wall_velocity_, wall_force_; // per wall
   std::vector<std::vector<Vec3>> wall_history_;   // per wall, per particle
   std::vector<std::vector<std::uint32_t>> wall_candidates_;
   std::vector<Vec3> position_at_build_;

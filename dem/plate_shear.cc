@@ -197,11 +197,12 @@ PlateShearCell::PlateShearCell(const PlateShearParameters &parameters) : paramet
   const std::vector<Vec3> bulk = random_insertion(radii, dim, Lx, Ly, z_lo, z_hi, rng);
   plate_z_ = z_hi + r_max + r_rough + 0.05 * d;
 
+  // Rough layers; behind each a frictionless flat wall through the
+  // monolayer's centres (add_flat_walls), not a backing of particles: a grain
+  // that could reach behind the centre plane could be wedged there by friction
+  // and ride with the plate (see plate_shear.md, "Rough walls").
   const auto base_rough = random_monolayer(Lx, Ly, 2.0 * r_rough, 0.0, dim, rng);
   const auto plate_rough = random_monolayer(Lx, Ly, 2.0 * r_rough, plate_z_, dim, rng);
-  const double backing_offset = 0.5 * r_rough + 0.5 * d;
-  const auto base_back = backing_lattice(Lx, Ly, d, -backing_offset, dim);
-  const auto plate_back = backing_lattice(Lx, Ly, d, plate_z_ + backing_offset, dim);
 
   // Intruders: bulk particles they would overlap are left out (now, or at
   // the end of settling, insert_intruders()).
@@ -291,9 +292,7 @@ PlateShearCell::PlateShearCell(const PlateShearParameters &parameters) : paramet
     return m_sum;
   };
   add_wall(base_rough, r_rough, base_species);
-  add_wall(base_back, 0.5 * d, base_species);
   plate_mass_ = add_wall(plate_rough, r_rough, plate_species);
-  plate_mass_ += add_wall(plate_back, 0.5 * d, plate_species);
   if (q.plate_mass > 0.0)
     plate_mass_ = q.plate_mass;
   if (after)
@@ -301,8 +300,8 @@ PlateShearCell::PlateShearCell(const PlateShearParameters &parameters) : paramet
       it.id = id++;
 
   Domain domain;
-  domain.lo = {0.0, dim == 3 ? 0.0 : -0.5 * d, -backing_offset - d};
-  domain.hi = {Lx, dim == 3 ? Ly : 0.5 * d, plate_z_ + backing_offset + d};
+  domain.lo = {0.0, dim == 3 ? 0.0 : -0.5 * d, -r_rough - d};
+  domain.hi = {Lx, dim == 3 ? Ly : 0.5 * d, plate_z_ + r_rough + d};
   domain.periodic = {{true, dim == 3, false}};
 
   SpeciesTable species = SpeciesTable::from_collision(species_mass, q.contact_duration,
@@ -330,6 +329,7 @@ PlateShearCell::PlateShearCell(const PlateShearParameters &parameters) : paramet
   settings.max_overlap_fraction = q.max_overlap_fraction;
   settings.repartition_every = q.repartition_every;
   system_ = std::make_unique<DemSystem>(std::move(p), domain, species, settings);
+  add_flat_walls();
   if (!after)
     add_tethers();
   system_->setup();
@@ -337,6 +337,26 @@ PlateShearCell::PlateShearCell(const PlateShearParameters &parameters) : paramet
     if (!system_->particles().fixed[i])
       moving_mass_ += system_->particles().mass[i];
   sum_wall_forces();
+}
+
+void PlateShearCell::add_flat_walls()
+{
+  // Wall 0 under the base, wall 1 the plate's (moved with it in step()).
+  // Constants of a bulk pair, no friction: between the bumps a grain feels
+  // a flat, smooth wall, and its centre stays at least its radius in front
+  // of the monolayer's centre plane.
+  PairConstants c = system_->species()(bulk_species, bulk_species);
+  c.mu = 0.0;
+  c.mu_roll = 0.0;
+  PlaneWall base;
+  base.point = {0.0, 0.0, 0.0};
+  base.normal = {0.0, 0.0, 1.0};
+  base.constants = c;
+  PlaneWall plate = base;
+  plate.point = {0.0, 0.0, plate_z_};
+  plate.normal = {0.0, 0.0, -1.0};
+  system_->add_wall(base);
+  system_->add_wall(plate);
 }
 
 void PlateShearCell::add_tethers()
@@ -476,6 +496,7 @@ std::size_t PlateShearCell::insert_intruders()
                                             old.settings());
   const bool distributed = old.exchange() != nullptr;
   system_ = std::move(system);
+  add_flat_walls();
   add_tethers();
   if (distributed)
     system_->set_exchange(make_exchange_());
@@ -505,6 +526,9 @@ void PlateShearCell::sum_wall_forces()
         else
           fixed_intruders += p.force[i];
       }
+  // The flat walls' forces (owned particles' contacts): base 0, plate 1.
+  base += system_->wall_force(0);
+  plate += system_->wall_force(1);
   std::size_t k = 0;
   for (const Vec3 *v : {&plate, &base, &fixed_intruders})
     for (int d = 0; d < 3; ++d)
@@ -572,6 +596,9 @@ void PlateShearCell::step(bool settling)
   kick();
   plate_vx_ = settling ? 0.0 : parameters_.plate_velocity;
   system_->set_group_velocity(plate_species, {plate_vx_, 0.0, plate_w_});
+  // The plate's flat wall is where the drift inside step() puts its
+  // particles, moving with them (the contacts' damping sees w).
+  system_->move_wall(1, {0.0, 0.0, plate_z_ + dt * plate_w_}, {plate_vx_, 0.0, plate_w_});
   system_->step();
   plate_z_ += dt * plate_w_;
   sum_wall_forces();

@@ -5,16 +5,22 @@
 //
 // Geometry (z up, base rough-layer centres at z = 0):
 //   base:  random monolayer (rough_wall.h) of diameter f d_b (f = 1.7) at
-//          z = 0, closed behind by a touching lattice of d_b particles whose
-//          near surface is r_f/2 below it (the chute's flat wall sits there);
-//   plate: the same, mirrored, at z = h (the plate height), moving as one
+//          z = 0, closed by a frictionless flat wall through its centres
+//          (z = 0, as the split-bottom wedge's floor): between the bumps a
+//          grain meets a smooth plane, and no grain's centre gets closer than
+//          its radius to the centre plane, so none gets behind the monolayer
+//          (a backing lattice r_f/2 behind it let grains in, and one rammed
+//          into the plate's gaps was held there by friction and rode with
+//          the plate: plate_shear.md, "Rough walls");
+//   plate: the same, mirrored, at z = h (the plate height), its flat wall
+//          moving with it (DemSystem::move_wall), moving as one
 //          rigid body: x-velocity V prescribed, z from
 //            M dw/dt = F_z - P0 A - c w,
 //          F_z the contact force of the bulk on the plate's particles, A the
 //          plate area (Lx Ly; Lx per unit thickness in 2D). The plate feels no
 //          gravity, so the mean normal stress it applies is exactly P0.
-//          M defaults to the summed mass of its particles (bulk density): a
-//          plate made of the same grains; c defaults to 0 (the bulk's
+//          M defaults to the summed mass of its monolayer's particles (bulk
+//          density): a plate made of the same grains; c defaults to 0 (the bulk's
 //          contact damping is the only dissipation).
 //   bulk:  n polydisperse particles, diameters uniform in d_b (1 +- p),
 //          inserted at random (no overlaps) between the walls at a loose
@@ -31,7 +37,8 @@
 // the mass of a mean-diameter bulk particle as reference mass for every pair
 // (bulk, base, plate), so every pair has the same k_n, gamma_n (the
 // dissertation gives one k_n, gamma_n for its 2D cells); rolling friction
-// mu_r (0: off) on every pair.
+// mu_r (0: off) on every pair. The flat walls: the same k_n, gamma_n, no
+// friction, no rolling friction.
 #ifndef GRANFLOW_DEM_PLATE_SHEAR_H
 #define GRANFLOW_DEM_PLATE_SHEAR_H
 
@@ -77,7 +84,7 @@ struct PlateShearParameters
   Vec3 gravity{0.0, 0.0, -1.0};
   double plate_velocity = 1.0;
   double plate_pressure = 10.0;
-  double plate_mass = 0.0;    ///< 0: the summed mass of the plate's particles
+  double plate_mass = 0.0;    ///< 0: the summed mass of the plate's monolayer particles
   double plate_damping = 0.0; ///< c in M dw/dt = F_z - P0 A - c w
   /// |w| cap while settling; 0 selects 0.02 d_b / t_c.
   double settling_speed_limit = 0.0;
@@ -165,8 +172,8 @@ public:
   double plate_mass() const { return plate_mass_; }
   double plate_x_velocity() const { return plate_vx_; }
   double area() const { return area_; }
-  /// Summed contact force of the bulk on the plate / base particles, from the
-  /// last force evaluation.
+  /// Summed contact force of the bulk on the plate / base (its particles and
+  /// its flat wall), from the last force evaluation.
   const Vec3 &force_on_plate() const { return force_plate_; }
   const Vec3 &force_on_base() const { return force_base_; }
   double bulk_mass() const { return bulk_mass_; }
@@ -199,6 +206,9 @@ private:
   /// the tethers' forces, over all ranks (one reduction per step).
   void sum_wall_forces();
   void add_tethers();
+  /// The frictionless flat walls through the base's and the plate's
+  /// monolayer centres (DemSystem walls 0 and 1).
+  void add_flat_walls();
 
   PlateShearParameters parameters_;
   std::unique_ptr<DemSystem> system_;

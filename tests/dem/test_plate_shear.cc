@@ -126,7 +126,15 @@ TEST(PlateShear, HorizontalGravityMomentumBalance)
   // The base carries the plate's shear stress plus the weight along x.
   const double gx_weight = s.bulk_mass * q.gravity.x / s.area;
   EXPECT_NEAR(s.tau_base.mean() - s.tau_top.mean(), gx_weight, 3.0 * s.balance_x.ci95());
-  EXPECT_LT(std::fabs(s.momentum_rate.x), 0.05 * gx_weight);
+  // Steady state: the exact window average of that balance is the bulk's
+  // mean-velocity change over the window, momentum_rate_x = M dU / (A T).
+  // The weight alone would change U by g_x T (0.8 here); the walls must hold
+  // most of it. U has slow modes (its value at 10000-step intervals wanders
+  // between 0.3 and 0.73 over 240000 steps, with the backing lattice as with
+  // the flat walls), so over T = 8 the window average can be off by
+  // ~0.2 gx_weight from them alone (seeds 7-10: 0.02-0.38): a bound of half
+  // the weight's push, not of 5 %, which only a lucky seed met.
+  EXPECT_LT(std::fabs(s.momentum_rate.x), 0.5 * gx_weight);
 }
 
 TEST(PlateShear, BadInputIsRefusedWithTheParameterNamed)
@@ -398,4 +406,55 @@ TEST(PlateShear, RestartBeforeInsertionAfterSettlingContinuesBitForBit)
   ASSERT_EQ(sb.intruders.size(), 1u);
   EXPECT_EQ(sa.intruders[0].z.mean(), sb.intruders[0].z.mean());
   EXPECT_EQ(sa.intruders[0].spring_force.mean(), sb.intruders[0].spring_force.mean());
+}
+
+// No bulk grain gets behind a rough layer, and none rides with the plate.
+// With a backing lattice behind the monolayers (before the flat walls),
+// grains sat in the bumps' gaps with their centres behind the base's centre
+// plane, and the settling plate, overtaking grains that fall slower than it
+// comes down, rammed one into a gap between its bumps where friction held it
+// (three contacts, their normals within the friction cone of the
+// horizontal): it rode with the plate, P_top = -m g / A. This cell (300
+// spheres, seed 11) had such a rider for 28000 settling steps; the shipped 3D
+// scene one for 21000. The flat frictionless walls through the monolayers'
+// centres keep every grain's centre at least its radius in front of them.
+TEST(PlateShear, NoGrainBehindARoughLayerOrRidingWithThePlate)
+{
+  PlateShearParameters q = small_cell(3);
+  q.n_particles = 300;
+  q.seed = 11;
+  PlateShearCell cell(q);
+  PlateShearRunOptions o;
+  o.settling_steps = 60000;
+  o.shear_steps = 10000;
+  o.start_step = 2000;
+  std::size_t behind = 0;
+  std::uint64_t run_length = 0, longest_pull = 0;
+  double deepest = 0.0;
+  o.after_step = [&](const PlateShearCell &c, std::uint64_t) {
+    const ParticleState &p = c.system().particles();
+    for (std::size_t i = 0; i < c.system().n_owned(); ++i)
+      if (p.species[i] == PlateShearCell::bulk_species)
+        {
+          const double z = p.position[i].z;
+          const double beyond = std::max(-z, z - c.plate_height());
+          if (beyond > 0.0)
+            ++behind;
+          deepest = std::max(deepest, beyond);
+        }
+    // The bulk pulls the plate down: a contact's dashpot at separation (a
+    // fraction of t_c; a light plate leaves the bed for tens of steps), or a
+    // grain hanging on it (for as long as it rides).
+    run_length = c.force_on_plate().z < 0.0 ? run_length + 1 : 0;
+    longest_pull = std::max(longest_pull, run_length);
+  };
+  const PlateShearSummary s = run_plate_shear(cell, o);
+  EXPECT_EQ(behind, 0u) << "bulk particle-steps with the centre behind a rough layer's centre "
+                           "plane; deepest "
+                        << deepest;
+  const auto t_c_steps = static_cast<std::uint64_t>(q.contact_duration / cell.time_step());
+  EXPECT_LT(longest_pull, 10 * t_c_steps)
+    << "the bulk pulled the plate down for " << longest_pull << " steps in a row";
+  EXPECT_GT(s.P_top.mean(), 0.5 * q.plate_pressure) << "the plate presses on the bed";
+  EXPECT_LT(norm(s.momentum_residual), 1e-9 * q.plate_pressure);
 }
