@@ -1,5 +1,7 @@
 #include "dpm_plate_shear_scene.h"
 
+#include "dpm_common_parameters.h"
+
 #include "dem/checkpoint.h"
 #include "dem/particle_handler_exchange.h"
 #include "dem/particle_vtu.h"
@@ -27,46 +29,27 @@ namespace granflow
     // particle has mass 1, g = 1). Range checks with named messages happen in
     // run_dpm_plate_shear (Double() here so that e = 0 or a negative density
     // gets a clear message instead of a pattern mismatch).
+    declare_dpm_common_parameters(
+      prm,
+      {"0.2", "Mass per volume (3D) or per area (2D); 0: a mean particle has mass 1",
+       "Diameter of the base's and plate's random monolayer particles / d_b",
+       "Continue this checkpoint (relative to the scene file): the cell, its parameters and "
+       "statistics come from it; Steps may be raised, the Settling steps and the "
+       "Measurements entries must be the checkpoint's"});
     prm.enter_subsection("Particles");
     prm.declare_entry("Dimension", "3", Integer(2, 3),
                       "3: spheres; 2: disks in the x-z plane (per unit thickness: m = rho pi r^2, "
                       "I = m r^2/2, forces and P0 per unit thickness)");
     prm.declare_entry("Number", "500", Integer(1), "Bulk particles");
-    prm.declare_entry("Diameter", "1", Double(), "Mean bulk diameter d_b");
-    prm.declare_entry("Polydispersity", "0.2", Double(),
-                      "p: diameters uniform in d_b (1 - p, 1 + p)");
-    prm.declare_entry("Density", "0", Double(),
-                      "Mass per volume (3D) or per area (2D); 0: a mean particle has mass 1");
-    prm.declare_entry("Rough diameter ratio", "1.7", Double(),
-                      "Diameter of the base's and plate's random monolayer particles / d_b");
     prm.declare_entry("Insertion packing fraction", "0", Double(),
                       "Random insertion before settling (0: 0.3 in 3D, 0.5 in 2D)");
-    prm.declare_entry("Seed", "1", Integer(0), "Random insertion and rough layers");
     prm.declare_entry("Settling steps", "40000", Integer(0),
                       "Plate at rest in x, |w| capped, gravity and P0 on");
     prm.declare_entry("Steps", "100000", Integer(0), "Shear steps after settling");
-    prm.declare_entry("Time step", "0", Double(), "0: t_c / 50");
-    prm.declare_entry("Skin", "0.2", Double(), "Verlet-list skin");
-    prm.declare_entry("Max overlap fraction", "0.1", Double(),
-                      "Overlap / radius beyond which a step counts as blown up");
     prm.declare_entry("Repartition every", "0", Integer(0),
                       "Several MPI ranks: new z-slab decomposition (by the current particle "
                       "heights) at the first rebuild this many steps after the last; 0: only "
                       "at the start");
-    prm.declare_entry("Restart from", "", Anything(),
-                      "Continue this checkpoint (relative to the scene file): the cell, its "
-                      "parameters and statistics come from it; Steps may be raised, the "
-                      "Settling steps and the Measurements entries must be the checkpoint's");
-    prm.leave_subsection();
-
-    prm.enter_subsection("Contact");
-    prm.declare_entry("Contact duration", "0.005", Double(), "t_c");
-    prm.declare_entry("Restitution", "0.1", Double(), "e in (0, 1]");
-    prm.declare_entry("Friction", "0.5", Double(), "Coulomb mu (every pair)");
-    prm.declare_entry("kt over kn", "0.285714285714", Double());
-    prm.declare_entry("gammat over gamman", "0.285714285714", Double());
-    prm.declare_entry("Rolling friction", "0", Double(),
-                      "mu_r of the constant directional torque model (0: off)");
     prm.leave_subsection();
 
     prm.enter_subsection("Cell");
@@ -177,35 +160,18 @@ namespace granflow
                                     const std::string &scene_file, MPI_Comm comm)
   {
     namespace fs = std::filesystem;
-    const fs::path base = fs::path(scene_file).parent_path();
     dem::PlateShearParameters q;
     dem::PlateShearRunOptions o;
+    const DpmCommonParameters common = read_dpm_common_parameters(prm, scene_file);
+    common.assign_to(q);
+    const std::string &restart_from = common.restart_from;
     prm.enter_subsection("Particles");
     q.dimension                  = prm.get_integer("Dimension");
     q.n_particles                = prm.get_integer("Number");
-    q.diameter                   = prm.get_double("Diameter");
-    q.polydispersity             = prm.get_double("Polydispersity");
-    q.density                    = prm.get_double("Density");
-    q.rough_diameter_ratio       = prm.get_double("Rough diameter ratio");
     q.insertion_packing_fraction = prm.get_double("Insertion packing fraction");
-    q.seed                       = prm.get_integer("Seed");
     o.settling_steps             = prm.get_integer("Settling steps");
     o.shear_steps                = prm.get_integer("Steps");
-    q.time_step                  = prm.get_double("Time step");
-    q.skin                       = prm.get_double("Skin");
-    q.max_overlap_fraction       = prm.get_double("Max overlap fraction");
     q.repartition_every          = prm.get_integer("Repartition every");
-    std::string restart_from     = prm.get("Restart from");
-    if (!restart_from.empty() && !fs::path(restart_from).is_absolute())
-      restart_from = (base / restart_from).lexically_normal().string();
-    prm.leave_subsection();
-    prm.enter_subsection("Contact");
-    q.contact_duration   = prm.get_double("Contact duration");
-    q.restitution        = prm.get_double("Restitution");
-    q.mu                 = prm.get_double("Friction");
-    q.kt_over_kn         = prm.get_double("kt over kn");
-    q.gammat_over_gamman = prm.get_double("gammat over gamman");
-    q.rolling_friction   = prm.get_double("Rolling friction");
     prm.leave_subsection();
     prm.enter_subsection("Cell");
     q.length_x         = prm.get_double("Length x");
@@ -242,10 +208,8 @@ namespace granflow
     const std::string   checkpoint_path  = (fs::path(dir) / prm.get("File")).string();
     prm.leave_subsection();
 
-    // The checks a user trips over most, with the entry's full name.
-    check(q.restitution > 0.0 && q.restitution <= 1.0,
-          "Contact/Restitution must be in (0, 1], got " + std::to_string(q.restitution));
-    check(q.contact_duration > 0.0, "Contact/Contact duration must be positive");
+    // The checks a user trips over most, with the entry's full name (the
+    // contact ones in read_dpm_common_parameters).
     check(q.density >= 0.0, "Particles/Density must be positive (0: chute units), got " +
                               std::to_string(q.density));
     check(q.diameter > 0.0, "Particles/Diameter must be positive");

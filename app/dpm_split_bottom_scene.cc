@@ -1,5 +1,7 @@
 #include "dpm_split_bottom_scene.h"
 
+#include "dpm_common_parameters.h"
+
 #include "continuum/shear_band_fit.h"
 #include "dem/particle_vtu.h"
 #include "dem/split_bottom_wedge.h"
@@ -24,38 +26,19 @@ namespace granflow
     // Chute units (d_b = 1, a mean particle has mass 1, g = 1) by default;
     // Double() patterns so that range errors get a named message from
     // dem::validate instead of a pattern mismatch.
+    declare_dpm_common_parameters(
+      prm, {"0.1", "Mass per volume; 0: a mean particle has mass 1",
+            "Diameter of the bottom's and cylinders' random monolayer particles / d_b",
+            "Continue this checkpoint (relative to the scene file): cell, parameters and "
+            "statistics come from it; only Steps may be raised"});
     prm.enter_subsection("Particles");
-    prm.declare_entry("Diameter", "1", Double(), "Mean bulk diameter d_b");
-    prm.declare_entry("Polydispersity", "0.1", Double(),
-                      "p: diameters uniform in d_b (1 - p, 1 + p)");
-    prm.declare_entry("Density", "0", Double(), "Mass per volume; 0: a mean particle has mass 1");
-    prm.declare_entry("Rough diameter ratio", "1.7", Double(),
-                      "Diameter of the bottom's and cylinders' random monolayer particles / d_b");
     prm.declare_entry("Insertion packing fraction", "0.3", Double(),
                       "Loose random insertion before settling");
     prm.declare_entry("Settled packing fraction", "0.6", Double(),
                       "Assumed to turn the Fill height into a particle number");
-    prm.declare_entry("Seed", "1", Integer(0), "Random insertion and rough layers");
     prm.declare_entry("Settling steps", "30000", Integer(1),
                       "Everything at rest, gravity on; then the outer part turns");
     prm.declare_entry("Steps", "200000", Integer(0), "Shear steps after settling");
-    prm.declare_entry("Time step", "0", Double(), "0: t_c / 50");
-    prm.declare_entry("Skin", "0.2", Double(), "Verlet-list skin");
-    prm.declare_entry("Max overlap fraction", "0.1", Double(),
-                      "Overlap / radius beyond which a step counts as blown up");
-    prm.declare_entry("Restart from", "", Anything(),
-                      "Continue this checkpoint (relative to the scene file): cell, parameters "
-                      "and statistics come from it; only Steps may be raised");
-    prm.leave_subsection();
-
-    prm.enter_subsection("Contact");
-    prm.declare_entry("Contact duration", "0.005", Double(), "t_c");
-    prm.declare_entry("Restitution", "0.1", Double(), "e in (0, 1]");
-    prm.declare_entry("Friction", "0.5", Double(), "Coulomb mu (every pair)");
-    prm.declare_entry("kt over kn", "0.285714285714", Double());
-    prm.declare_entry("gammat over gamman", "0.285714285714", Double());
-    prm.declare_entry("Rolling friction", "0", Double(),
-                      "mu_r of the constant directional torque model (0: off)");
     prm.leave_subsection();
 
     prm.enter_subsection("Cell");
@@ -161,33 +144,16 @@ namespace granflow
   void run_dpm_split_bottom(dealii::ParameterHandler &prm, const std::string &scene_file)
   {
     namespace fs = std::filesystem;
-    const fs::path                     base = fs::path(scene_file).parent_path();
     dem::SplitBottomWedgeParameters    q;
     dem::SplitBottomWedgeRunOptions    o;
+    const DpmCommonParameters common = read_dpm_common_parameters(prm, scene_file);
+    common.assign_to(q);
+    const std::string &restart_from = common.restart_from;
     prm.enter_subsection("Particles");
-    q.diameter                   = prm.get_double("Diameter");
-    q.polydispersity             = prm.get_double("Polydispersity");
-    q.density                    = prm.get_double("Density");
-    q.rough_diameter_ratio       = prm.get_double("Rough diameter ratio");
     q.insertion_packing_fraction = prm.get_double("Insertion packing fraction");
     q.settled_packing_fraction   = prm.get_double("Settled packing fraction");
-    q.seed                       = prm.get_integer("Seed");
     o.settling_steps             = prm.get_integer("Settling steps");
     o.shear_steps                = prm.get_integer("Steps");
-    q.time_step                  = prm.get_double("Time step");
-    q.skin                       = prm.get_double("Skin");
-    q.max_overlap_fraction       = prm.get_double("Max overlap fraction");
-    std::string restart_from     = prm.get("Restart from");
-    if (!restart_from.empty() && !fs::path(restart_from).is_absolute())
-      restart_from = (base / restart_from).lexically_normal().string();
-    prm.leave_subsection();
-    prm.enter_subsection("Contact");
-    q.contact_duration   = prm.get_double("Contact duration");
-    q.restitution        = prm.get_double("Restitution");
-    q.mu                 = prm.get_double("Friction");
-    q.kt_over_kn         = prm.get_double("kt over kn");
-    q.gammat_over_gamman = prm.get_double("gammat over gamman");
-    q.rolling_friction   = prm.get_double("Rolling friction");
     prm.leave_subsection();
     prm.enter_subsection("Cell");
     q.inner_radius = prm.get_double("Inner radius");

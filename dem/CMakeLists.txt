@@ -17,6 +17,7 @@ add_library(granflow_dem STATIC
   contact_law.cc
   neighbour_list.cc
   dem_system.cc
+  contact_parameters.cc
   wedge_exchange.cc
   lammps_data.cc
   chute.cc

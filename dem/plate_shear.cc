@@ -116,7 +116,7 @@ void validate(const PlateShearParameters &q)
           "density must be positive (0 selects the chute units); got " +
             std::to_string(q.density));
   require(q.rough_diameter_ratio > 0.0, "rough diameter ratio must be positive");
-  const double need = 2.0 * (q.rough_diameter_ratio * q.diameter + q.skin);
+  const double need = 2.0 * (q.rough_diameter_ratio * q.diameter + q.contact.skin);
   require(q.length_x >= need, "length x must be at least 2 (rough diameter + skin) = " +
                                 std::to_string(need));
   if (q.dimension == 3)
@@ -126,16 +126,8 @@ void validate(const PlateShearParameters &q)
             q.insertion_packing_fraction < (q.dimension == 3 ? 0.35 : 0.6),
           "insertion packing fraction must be below the random-insertion limit "
           "(0.35 in 3D, 0.6 in 2D)");
-  require(q.contact_duration > 0.0, "contact duration must be positive");
-  require(q.restitution > 0.0 && q.restitution <= 1.0,
-          "restitution must be in (0, 1]; got " + std::to_string(q.restitution));
-  require(q.mu >= 0.0, "friction must be non-negative");
-  require(q.kt_over_kn >= 0.0 && q.gammat_over_gamman >= 0.0,
-          "tangential stiffness and damping ratios must be non-negative");
-  require(q.rolling_friction >= 0.0, "rolling friction must be non-negative");
-  require(q.time_step >= 0.0, "time step must be non-negative (0: t_c / 50)");
-  require(q.skin >= 0.0, "skin must be non-negative");
-  require(q.max_overlap_fraction > 0.0, "max overlap fraction must be positive");
+  const std::string contact_error = contact_parameter_error(q.contact);
+  require(contact_error.empty(), contact_error);
   require(is_finite(q.gravity), "gravity must be finite");
   require(q.dimension == 3 || q.gravity.y == 0.0, "2D cells need gravity in the x-z plane");
   require(std::isfinite(q.plate_velocity), "plate velocity must be finite");
@@ -155,8 +147,8 @@ void validate(const PlateShearParameters &q)
       require(std::isfinite(in.position.z) &&
                 in.position.z >= 0.5 * q.rough_diameter_ratio * q.diameter + r,
               "intruder " + describe(in) + ": z must lie above the base's bumps (z >= r_f + r_p)");
-      require(2.0 * r + q.skin < 0.5 * q.length_x &&
-                (q.dimension == 2 || 2.0 * r + q.skin < 0.5 * q.length_y),
+      require(2.0 * r + q.contact.skin < 0.5 * q.length_x &&
+                (q.dimension == 2 || 2.0 * r + q.contact.skin < 0.5 * q.length_y),
               "intruder " + describe(in) + " is too large for the periodic box");
     }
 }
@@ -170,10 +162,9 @@ PlateShearCell::PlateShearCell(const PlateShearParameters &parameters) : paramet
     q.density = default_density(dim, q.diameter);
   if (q.insertion_packing_fraction == 0.0)
     q.insertion_packing_fraction = dim == 3 ? 0.3 : 0.5;
-  if (q.time_step == 0.0)
-    q.time_step = q.contact_duration / 50.0;
+  resolve_time_step(q.contact);
   if (q.settling_speed_limit == 0.0)
-    q.settling_speed_limit = 0.02 * q.diameter / q.contact_duration;
+    q.settling_speed_limit = 0.02 * q.diameter / q.contact.contact_duration;
 
   std::mt19937_64 rng(q.seed);
   const double d = q.diameter;
@@ -304,9 +295,7 @@ PlateShearCell::PlateShearCell(const PlateShearParameters &parameters) : paramet
   domain.hi = {Lx, dim == 3 ? Ly : 0.5 * d, plate_z_ + r_rough + d};
   domain.periodic = {{true, dim == 3, false}};
 
-  SpeciesTable species = SpeciesTable::from_collision(species_mass, q.contact_duration,
-                                                      q.restitution, q.mu, q.kt_over_kn,
-                                                      q.gammat_over_gamman);
+  SpeciesTable species = species_table(q.contact, species_mass);
   const auto n_species = static_cast<unsigned int>(species_mass.size());
   auto friction_ratio = [&](unsigned int a) {
     return a >= 3 ? q.intruders[a - 3].friction_ratio : 1.0;
@@ -315,18 +304,14 @@ PlateShearCell::PlateShearCell(const PlateShearParameters &parameters) : paramet
     for (unsigned int b = a; b < n_species; ++b)
       {
         PairConstants c = species(a, b);
-        c.mu_roll = q.rolling_friction;
         if (a >= 3 || b >= 3)
-          c.mu = q.mu * (a >= 3 && b >= 3 ? std::sqrt(friction_ratio(a) * friction_ratio(b))
-                                          : friction_ratio(a) * friction_ratio(b));
+          c.mu = q.contact.mu * (a >= 3 && b >= 3
+                                   ? std::sqrt(friction_ratio(a) * friction_ratio(b))
+                                   : friction_ratio(a) * friction_ratio(b));
         species.set(a, b, c);
       }
 
-  DemSettings settings;
-  settings.time_step = q.time_step;
-  settings.gravity = q.gravity;
-  settings.skin = q.skin;
-  settings.max_overlap_fraction = q.max_overlap_fraction;
+  DemSettings settings = dem_settings(q.contact, q.gravity);
   settings.repartition_every = q.repartition_every;
   system_ = std::make_unique<DemSystem>(std::move(p), domain, species, settings);
   add_flat_walls();
@@ -1011,15 +996,7 @@ template <typename IO, typename P> void parameters_io(IO &&field, P &q)
   field(q.rough_diameter_ratio);
   field(q.insertion_packing_fraction);
   field(q.seed);
-  field(q.contact_duration);
-  field(q.restitution);
-  field(q.mu);
-  field(q.kt_over_kn);
-  field(q.gammat_over_gamman);
-  field(q.rolling_friction);
-  field(q.time_step);
-  field(q.skin);
-  field(q.max_overlap_fraction);
+  field(q.contact);
   field(q.gravity);
   field(q.plate_velocity);
   field(q.plate_pressure);

@@ -42,6 +42,7 @@
 #ifndef GRANFLOW_DEM_PLATE_SHEAR_H
 #define GRANFLOW_DEM_PLATE_SHEAR_H
 
+#include "dem/contact_parameters.h"
 #include "dem/dem_system.h"
 #include "dem/intruder.h"
 #include "dem/statistics.h"
@@ -71,15 +72,8 @@ struct PlateShearParameters
   double insertion_packing_fraction = 0.0;
   std::uint64_t seed = 1;
 
-  double contact_duration = 0.005;
-  double restitution = 0.1;
-  double mu = 0.5;
-  double kt_over_kn = 2.0 / 7.0;
-  double gammat_over_gamman = 2.0 / 7.0;
-  double rolling_friction = 0.0;
-  double time_step = 0.0; ///< 0: t_c / 50
-  double skin = 0.2;
-  double max_overlap_fraction = 0.1;
+  /// t_c, e, mu, ratios, mu_r, time step (0: t_c / 50), skin, overlap limit.
+  ContactParameters contact;
 
   Vec3 gravity{0.0, 0.0, -1.0};
   double plate_velocity = 1.0;

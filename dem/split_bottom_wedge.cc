@@ -55,18 +55,13 @@ void validate(const SplitBottomWedgeParameters &q)
   require(q.rough_diameter_ratio >= 1.0, "Rough diameter ratio must be at least 1");
   require(q.insertion_packing_fraction > 0.0 && q.insertion_packing_fraction <= 0.35,
           "Insertion packing fraction must be in (0, 0.35]");
-  require(q.contact_duration > 0.0, "Contact duration must be positive");
-  require(q.restitution > 0.0 && q.restitution <= 1.0, "Restitution must be in (0, 1]");
-  require(q.mu >= 0.0, "Friction must be non-negative");
-  require(q.kt_over_kn >= 0.0 && q.gammat_over_gamman >= 0.0,
-          "tangential stiffness and damping ratios must be non-negative");
-  require(q.rolling_friction >= 0.0, "Rolling friction must be non-negative");
-  require(q.time_step >= 0.0, "Time step must be positive (or 0 for t_c / 50)");
+  const std::string contact_error = contact_parameter_error(q.contact);
+  require(contact_error.empty(), contact_error);
   require(q.gravity > 0.0, "Gravity must be positive");
   // The wedge must be wider than two contact ranges at the inner wall's
   // backing (WedgeExchange); say so before anything is built.
   const double r_rough = 0.5 * q.rough_diameter_ratio * q.diameter;
-  const double range = 2.0 * r_rough + q.skin;
+  const double range = 2.0 * r_rough + q.contact.skin;
   const double r_backing = q.inner_radius - (0.5 * r_rough + 0.5 * q.diameter);
   const double r_min = range / std::sin(0.5 * q.wedge_angle * M_PI / 180.0);
   require(r_backing > r_min, "the wedge of " + std::to_string(q.wedge_angle) +
@@ -86,8 +81,7 @@ SplitBottomWedge::SplitBottomWedge(const SplitBottomWedgeParameters &parameters,
   require(o_.sample_interval > 0 && o_.radial_bin_width > 0.0 && o_.height_bin_width > 0.0 &&
             o_.top_layer > 0.0,
           "sample interval, bin widths and top layer must be positive");
-  if (!(q_.time_step > 0.0))
-    q_.time_step = q_.contact_duration / 50.0;
+  resolve_time_step(q_.contact);
   if (!(q_.density > 0.0))
     q_.density = 6.0 / M_PI;
   build();
@@ -195,21 +189,8 @@ void SplitBottomWedge::build()
   domain.hi = {R_o + 2.0 * d, R_o + 2.0 * d, wall_top + d};
   domain.wedge_angle = theta;
 
-  SpeciesTable species = SpeciesTable::from_collision({mass_b, mass_b, mass_b},
-                                                      q_.contact_duration, q_.restitution, q_.mu,
-                                                      q_.kt_over_kn, q_.gammat_over_gamman);
-  for (unsigned int a = 0; a < 3; ++a)
-    for (unsigned int b = a; b < 3; ++b)
-      {
-        PairConstants pc = species(a, b);
-        pc.mu_roll = q_.rolling_friction;
-        species.set(a, b, pc);
-      }
-  DemSettings settings;
-  settings.time_step = q_.time_step;
-  settings.gravity = {0.0, 0.0, -q_.gravity};
-  settings.skin = q_.skin;
-  settings.max_overlap_fraction = q_.max_overlap_fraction;
+  const SpeciesTable species = species_table(q_.contact, {mass_b, mass_b, mass_b});
+  const DemSettings settings = dem_settings(q_.contact, {0.0, 0.0, -q_.gravity});
   system_ = std::make_unique<DemSystem>(std::move(p), domain, species, settings);
   // The floor through the monolayer's centres: no grain gets below them, so
   // a grain caught between a resting and a turning bottom particle is always

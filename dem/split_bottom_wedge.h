@@ -13,8 +13,8 @@
 //           part at r < R_s is at rest, the part at r >= R_s turns at Omega
 //           about the axis;
 //   walls:  the same monolayer on the cylinders, closed behind by a lattice
-//           of d_b particles whose near surface is r_f/2 behind it (as the
-//           plate shear cell's backing, plate_shear.h), centres on r = R_i
+//           of d_b particles whose near surface is r_f/2 behind it (the
+//           plate shear cell's backing before its flat walls), centres on r = R_i
 //           (at rest) and r = R_o (turning at Omega with the outer bottom),
 //           up to a little above the fill;
 //   bulk:   N polydisperse spheres (diameters uniform in d_b (1 +- p)),
@@ -32,6 +32,7 @@
 #ifndef GRANFLOW_DEM_SPLIT_BOTTOM_WEDGE_H
 #define GRANFLOW_DEM_SPLIT_BOTTOM_WEDGE_H
 
+#include "dem/contact_parameters.h"
 #include "dem/dem_system.h"
 #include "dem/statistics.h"
 
@@ -39,6 +40,7 @@
 #include <memory>
 #include <ostream>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 namespace granflow::dem
@@ -61,17 +63,14 @@ struct SplitBottomWedgeParameters
   double insertion_packing_fraction = 0.3;
   std::uint64_t seed = 1;
 
-  double contact_duration = 0.005;
-  double restitution = 0.1;
-  double mu = 0.5;
-  double kt_over_kn = 2.0 / 7.0;
-  double gammat_over_gamman = 2.0 / 7.0;
-  double rolling_friction = 0.0;
-  double time_step = 0.0; ///< 0: t_c / 50
-  double skin = 0.2;
-  double max_overlap_fraction = 0.1;
+  /// t_c, e, mu, ratios, mu_r, time step (0: t_c / 50), skin, overlap limit.
+  ContactParameters contact;
   double gravity = 1.0;
 };
+static_assert(std::is_trivially_copyable_v<SplitBottomWedgeParameters> &&
+                sizeof(SplitBottomWedgeParameters) ==
+                  14 * sizeof(double) + sizeof(ContactParameters),
+              "written to checkpoints as bytes: every member 8 bytes, no padding");
 
 /// Throws std::invalid_argument naming the offending parameter.
 void validate(const SplitBottomWedgeParameters &parameters);

@@ -152,8 +152,8 @@ TEST(PlateShear, BadInputIsRefusedWithTheParameterNamed)
       }
     return std::string();
   };
-  EXPECT_NE(message([](auto &q) { q.restitution = 0.0; }).find("restitution"), std::string::npos);
-  EXPECT_NE(message([](auto &q) { q.restitution = 1.2; }).find("restitution"), std::string::npos);
+  EXPECT_NE(message([](auto &q) { q.contact.restitution = 0.0; }).find("restitution"), std::string::npos);
+  EXPECT_NE(message([](auto &q) { q.contact.restitution = 1.2; }).find("restitution"), std::string::npos);
   EXPECT_NE(message([](auto &q) { q.density = -1.0; }).find("density"), std::string::npos);
   EXPECT_NE(message([](auto &q) { q.plate_pressure = 0.0; }).find("P0"), std::string::npos);
   EXPECT_NE(message([](auto &q) { q.plate_pressure = -2.0; }).find("P0"), std::string::npos);
@@ -161,7 +161,7 @@ TEST(PlateShear, BadInputIsRefusedWithTheParameterNamed)
   EXPECT_NE(message([](auto &q) { q.length_x = 2.0; }).find("length x"), std::string::npos);
   EXPECT_EQ(message([](auto &) {}), "");
   PlateShearParameters bad = small_cell(2);
-  bad.restitution = -0.1;
+  bad.contact.restitution = -0.1;
   EXPECT_THROW(PlateShearCell{bad}, std::invalid_argument);
 }
 
@@ -452,7 +452,7 @@ TEST(PlateShear, NoGrainBehindARoughLayerOrRidingWithThePlate)
   EXPECT_EQ(behind, 0u) << "bulk particle-steps with the centre behind a rough layer's centre "
                            "plane; deepest "
                         << deepest;
-  const auto t_c_steps = static_cast<std::uint64_t>(q.contact_duration / cell.time_step());
+  const auto t_c_steps = static_cast<std::uint64_t>(q.contact.contact_duration / cell.time_step());
   EXPECT_LT(longest_pull, 10 * t_c_steps)
     << "the bulk pulled the plate down for " << longest_pull << " steps in a row";
   EXPECT_GT(s.P_top.mean(), 0.5 * q.plate_pressure) << "the plate presses on the bed";

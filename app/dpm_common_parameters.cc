@@ -1,0 +1,80 @@
+#include "dpm_common_parameters.h"
+
+#include <deal.II/base/parameter_handler.h>
+
+#include <filesystem>
+#include <stdexcept>
+
+namespace granflow
+{
+  using namespace dealii::Patterns;
+
+  void declare_dpm_common_parameters(dealii::ParameterHandler &prm,
+                                     const DpmParticleEntryText &text)
+  {
+    // Double() patterns: range errors get a named message (read_... and the
+    // cells' validate) instead of a pattern mismatch.
+    prm.enter_subsection("Particles");
+    prm.declare_entry("Diameter", "1", Double(), "Mean bulk diameter d_b");
+    prm.declare_entry("Polydispersity", text.polydispersity_default, Double(),
+                      "p: diameters uniform in d_b (1 - p, 1 + p)");
+    prm.declare_entry("Density", "0", Double(), text.density);
+    prm.declare_entry("Rough diameter ratio", "1.7", Double(), text.rough_diameter_ratio);
+    prm.declare_entry("Seed", "1", Integer(0), "Random insertion and rough layers");
+    prm.declare_entry("Time step", "0", Double(), "0: t_c / 50");
+    prm.declare_entry("Skin", "0.2", Double(), "Verlet-list skin");
+    prm.declare_entry("Max overlap fraction", "0.1", Double(),
+                      "Overlap / radius beyond which a step counts as blown up");
+    prm.declare_entry("Restart from", "", Anything(), text.restart_from);
+    prm.leave_subsection();
+
+    prm.enter_subsection("Contact");
+    prm.declare_entry("Contact duration", "0.005", Double(), "t_c");
+    prm.declare_entry("Restitution", "0.1", Double(), "e in (0, 1]");
+    prm.declare_entry("Friction", "0.5", Double(), "Coulomb mu (every pair)");
+    prm.declare_entry("kt over kn", "0.285714285714", Double());
+    prm.declare_entry("gammat over gamman", "0.285714285714", Double());
+    prm.declare_entry("Rolling friction", "0", Double(),
+                      "mu_r of the constant directional torque model (0: off)");
+    prm.leave_subsection();
+  }
+
+  DpmCommonParameters read_dpm_common_parameters(dealii::ParameterHandler &prm,
+                                                 const std::string &scene_file)
+  {
+    namespace fs = std::filesystem;
+    DpmCommonParameters c;
+    prm.enter_subsection("Particles");
+    c.diameter = prm.get_double("Diameter");
+    c.polydispersity = prm.get_double("Polydispersity");
+    c.density = prm.get_double("Density");
+    c.rough_diameter_ratio = prm.get_double("Rough diameter ratio");
+    c.seed = prm.get_integer("Seed");
+    c.contact.time_step = prm.get_double("Time step");
+    c.contact.skin = prm.get_double("Skin");
+    c.contact.max_overlap_fraction = prm.get_double("Max overlap fraction");
+    c.restart_from = prm.get("Restart from");
+    if (!c.restart_from.empty() && !fs::path(c.restart_from).is_absolute())
+      c.restart_from =
+        (fs::path(scene_file).parent_path() / c.restart_from).lexically_normal().string();
+    prm.leave_subsection();
+
+    prm.enter_subsection("Contact");
+    c.contact.contact_duration = prm.get_double("Contact duration");
+    c.contact.restitution = prm.get_double("Restitution");
+    c.contact.mu = prm.get_double("Friction");
+    c.contact.kt_over_kn = prm.get_double("kt over kn");
+    c.contact.gammat_over_gamman = prm.get_double("gammat over gamman");
+    c.contact.rolling_friction = prm.get_double("Rolling friction");
+    prm.leave_subsection();
+
+    // The checks a user trips over most, with the entry's full name.
+    const double e = c.contact.restitution;
+    if (!(e > 0.0 && e <= 1.0))
+      throw std::invalid_argument("Contact/Restitution must be in (0, 1], got " +
+                                  std::to_string(e));
+    if (!(c.contact.contact_duration > 0.0))
+      throw std::invalid_argument("Contact/Contact duration must be positive");
+    return c;
+  }
+} // namespace granflow

@@ -1,0 +1,68 @@
+// Entries every DPM cell scene with a species table from one collision
+// declares alike (dpm_plate_shear, dpm_split_bottom): subsection Contact and
+// the grain and integrator entries of subsection Particles. Names and
+// documentation are shared; where a scene's default or wording differs it
+// passes its own (DpmParticleEntryText), so each scene prints as before.
+#ifndef GRANFLOW_APP_DPM_COMMON_PARAMETERS_H
+#define GRANFLOW_APP_DPM_COMMON_PARAMETERS_H
+
+#include "dem/contact_parameters.h"
+
+#include <cstdint>
+#include <string>
+
+namespace dealii
+{
+  class ParameterHandler;
+}
+
+namespace granflow
+{
+  /// A scene's own default and wording of the shared Particles entries.
+  struct DpmParticleEntryText
+  {
+    std::string polydispersity_default; ///< Particles/Polydispersity
+    std::string density;                ///< documentation of Particles/Density
+    std::string rough_diameter_ratio;   ///< documentation of Particles/Rough diameter ratio
+    std::string restart_from;           ///< documentation of Particles/Restart from
+  };
+
+  /// Declares subsection Contact (Contact duration, Restitution, Friction,
+  /// kt over kn, gammat over gamman, Rolling friction) and, in subsection
+  /// Particles, Diameter, Polydispersity, Density, Rough diameter ratio,
+  /// Seed, Time step, Skin, Max overlap fraction and Restart from. Call at
+  /// the top level; the scene declares its other Particles entries itself.
+  void declare_dpm_common_parameters(dealii::ParameterHandler &prm,
+                                     const DpmParticleEntryText &text);
+
+  struct DpmCommonParameters
+  {
+    dem::ContactParameters contact;
+    double diameter = 1.0, polydispersity = 0.0, density = 0.0, rough_diameter_ratio = 1.7;
+    std::uint64_t seed = 1;
+    /// Empty, or the checkpoint path made absolute against the scene file's
+    /// folder.
+    std::string restart_from;
+
+    /// Copies the grain entries and the contact parameters into a cell's
+    /// parameter struct (fields diameter, polydispersity, density,
+    /// rough_diameter_ratio, seed, contact).
+    template <typename CellParameters> void assign_to(CellParameters &q) const
+    {
+      q.contact = contact;
+      q.diameter = diameter;
+      q.polydispersity = polydispersity;
+      q.density = density;
+      q.rough_diameter_ratio = rough_diameter_ratio;
+      q.seed = seed;
+    }
+  };
+
+  /// Reads what declare_dpm_common_parameters declared (call at the top
+  /// level). Contact/Restitution outside (0, 1] and a non-positive
+  /// Contact/Contact duration are errors naming the entry.
+  DpmCommonParameters read_dpm_common_parameters(dealii::ParameterHandler &prm,
+                                                 const std::string &scene_file);
+} // namespace granflow
+
+#endif
