@@ -85,6 +85,14 @@ set_tests_properties(dpm_plate_shear_restart PROPERTIES TIMEOUT 120
   FIXTURES_REQUIRED plate_shear_checkpoint
   PASS_REGULAR_EXPRESSION "restarted from .* at step 12000.*P_top")
 
+# The validation's plate-shear and free-intruder estimators on synthetic data
+# with known answers (segment differencing, alpha on closed-form profiles,
+# coverage of the rise-velocity interval; benchmarks/validation/README.md), < 2 s.
+add_test(NAME validation_estimators
+  COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/benchmarks/validation/test_estimators.py)
+set_tests_properties(validation_estimators PROPERTIES TIMEOUT 60 LABELS validation
+  PASS_REGULAR_EXPRESSION "all estimator checks passed")
+
 # Validation, quick version (issue 6, benchmarks/validation/README.md): the
 # DPM chute base flow and two tethered S = 2 intruders against the continuum
 # chute and the intruder model, with physical tolerances (run_validation.py

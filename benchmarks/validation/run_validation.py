@@ -44,12 +44,10 @@ import matplotlib.pyplot as plt
 import numpy as np
 from scipy import optimize, stats
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-ROOT = os.path.abspath(os.path.join(HERE, "..", ".."))
-RHO_P = 6.0 / math.pi
-# The chute law of intruder/README.md (scenes/chute.prm): mu_s = tan 20.94,
-# mu_2 = tan 32.76 deg, I0 = 0.723.
-DEFAULT_LAW = dict(mu_s=0.382663, dmu=0.260805, I0=0.723)
+import free_stage
+import plate_stage
+from vcommon import (DEFAULT_LAW, HERE, LOCK, RHO_P, ROOT, cached, ci95, fmt, inverse_law, log,
+                     mu_law, read_csv, read_summary, run, smooth_slope, tofloat, widened)
 
 MODES = {
     # quick: one angle, 6 x 8000 steps (4.8 time units) of CG; two S = 2
@@ -93,117 +91,6 @@ MODES = {
                                 for z in (15, 23) for s in (1.0, 1.5, 2.0, 2.4, 3.2)],
                  intruder_steps=2000000, intruder_start=30000, voronoi=1000),
 }
-
-LOCK = threading.Lock()
-
-
-def log(msg):
-    with LOCK:
-        print(msg, flush=True)
-
-
-def run(cmd, cwd, logfile, nice=False):
-    """Runs cmd, returns wall seconds; raises with the log tail on failure."""
-    if nice:
-        cmd = ["nice", "-n", "10"] + cmd
-    t0 = time.time()
-    with open(logfile, "w") as f:
-        r = subprocess.run(cmd, cwd=cwd, stdout=f, stderr=subprocess.STDOUT)
-    wall = time.time() - t0
-    if r.returncode != 0:
-        with open(logfile) as f:
-            tail = f.read()[-3000:]
-        raise RuntimeError(f"{' '.join(cmd)} failed ({r.returncode}):\n{tail}")
-    return wall
-
-
-def read_csv(path):
-    with open(path) as f:
-        r = csv.reader(f)
-        head = next(r)
-        rows = [row for row in r if row]
-    cols = {}
-    for k, h in enumerate(head):
-        vals = [row[k] for row in rows]
-        try:
-            cols[h] = np.array([float(v) for v in vals])
-        except ValueError:
-            cols[h] = vals
-    return cols
-
-
-def read_summary(path):
-    out = {}
-    with open(path) as f:
-        for line in f:
-            k, v = line.split()
-            try:
-                out[k] = float(v)
-            except ValueError:
-                out[k] = v
-    return out
-
-
-def widened(ci, r1):
-    """CI of correlated batch means widened by the AR(1) effective-sample-size
-    factor sqrt((1 + r1)/(1 - r1)) (r1 < 0: unchanged; r1 capped at 0.95)."""
-    if not np.isfinite(r1) or r1 <= 0:
-        return ci
-    r1 = min(r1, 0.95)
-    return ci * math.sqrt((1 + r1) / (1 - r1))
-
-
-def tofloat(v):
-    try:
-        return float(v)
-    except (TypeError, ValueError):
-        return float("nan")
-
-
-def cached(args, stamp, fn):
-    """--reuse: a finished run (its stamp file holds the wall time) is not rerun."""
-    if args.reuse and os.path.exists(stamp):
-        with open(stamp) as f:
-            return float(f.read())
-    wall = fn()
-    with open(stamp, "w") as f:
-        f.write(f"{wall}\n")
-    return wall
-
-
-def ci95(samples):
-    """Mean and 95 % half-width of independent samples (Student t)."""
-    a = np.asarray(samples, dtype=float)
-    n = len(a)
-    if n < 2:
-        return float(a.mean()), float("nan")
-    return float(a.mean()), float(stats.t.ppf(0.975, n - 1) * a.std(ddof=1) / math.sqrt(n))
-
-
-def fmt(m, c, digits=4):
-    if c is None or not np.isfinite(c):
-        return f"{m:.{digits}g}"
-    return f"{m:.{digits}g} ± {c:.2g}"
-
-
-def smooth_slope(z, u, half=1.0):
-    """|du/dz| by a least-squares line over z +- half (one d_b): the plain
-    central difference of a short-run CG profile is noisy, and the mean of
-    its absolute value is biased upward."""
-    out = np.empty_like(u)
-    for k in range(len(z)):
-        sel = np.abs(z - z[k]) <= half + 1e-9
-        out[k] = abs(np.polyfit(z[sel], u[sel], 1)[0]) if sel.sum() >= 3 else np.nan
-    return out
-
-
-def mu_law(I, mu_s, dmu, I0):
-    return mu_s + dmu / (I0 / I + 1.0)
-
-
-def inverse_law(mu, mu_s, dmu, I0):
-    return I0 * (mu - mu_s) / (mu_s + dmu - mu)
-
 
 # ------------------------------------------------------------------ stage 1
 def run_base_flow(args, mode, theta, work):
@@ -439,7 +326,7 @@ def main():
     g = ap.add_mutually_exclusive_group()
     g.add_argument("--quick", action="store_true", help="one angle, short runs (default)")
     g.add_argument("--medium", action="store_true",
-                   help="quick x 5 steps, S = 1, 1.5, 2, 2.4, 3.2 at z0 = 15 (~15 min on 2 cores)")
+                   help="quick x 5 steps, S = 1, 1.5, 2, 2.4, 3.2 at z0 = 15, plate shear, free intruders (~20 min on 2 cores)")
     g.add_argument("--full", action="store_true", help="20..26 deg, S = 1..3.2 at two heights (hours)")
     ap.add_argument("--check", action="store_true", help="assert the quick tolerances (ctest)")
     ap.add_argument("--build", default=os.path.join(ROOT, "build"))
@@ -449,6 +336,8 @@ def main():
     ap.add_argument("--keep", action="store_true", help="keep the end checkpoints")
     ap.add_argument("--scale", type=float, default=1.0,
                     help="multiply every step count (smoke tests of the full path; not a result)")
+    ap.add_argument("--stages", default="",
+                    help="chute[,plate][,free] (default: chute for --quick, all three otherwise)")
     ap.add_argument("--reuse", action="store_true",
                     help="do not rerun DPM runs that finished before (report work)")
     args = ap.parse_args()
@@ -472,9 +361,16 @@ def main():
                      "(cmake --build build --target granflow granflow_dem_cg_chute)")
     if not os.path.exists(os.path.join(args.peers, "chute_settled.data")):
         sys.exit(f"run_validation: no peers' chute state in {args.peers}")
+    stages = set(args.stages.split(",")) if args.stages else (
+        {"chute"} if name == "quick" else {"chute", "plate", "free"})
+    unknown = stages - {"chute", "plate", "free"}
+    if unknown or "chute" not in stages:
+        sys.exit(f"run_validation: --stages: give chute plus any of plate, free (got {args.stages})")
+    pmode = plate_stage.scale_mode(plate_stage.PLATE_MODES["full" if name == "full" else "medium"], args.scale)
+    fmode = free_stage.scale_mode(free_stage.FREE_MODES["full" if name == "full" else "medium"], args.scale)
     t_start = time.time()
     log(f"validation ({name}): DPM base flow at {mode['angles']} deg, "
-        f"{len(mode['intruder_runs'])} DPM intruder run(s), {args.jobs} in parallel")
+        f"{len(mode['intruder_runs'])} DPM intruder run(s), stages {sorted(stages)}, {args.jobs} in parallel")
 
     # Stages 1 and 2 (the DPM) in parallel.
     with ThreadPoolExecutor(max_workers=args.jobs) as pool:
@@ -482,8 +378,19 @@ def main():
                 for th in mode["angles"]}
         in_f = [pool.submit(run_dpm_intruders, args, mode, r, os.path.join(work, "intruders"))
                 for r in mode["intruder_runs"]]
+        # Chapter-5 plate shear and free intruders (medium, full): after the
+        # chute runs in the queue, longest first.
+        fr_f = [pool.submit(free_stage.run_dpm, args, fmode, r, os.path.join(work, "free"))
+                for r in fmode["runs"]] if "free" in stages else []
+        pb_f = {n: pool.submit(plate_stage.run_base, args, pmode, n, os.path.join(work, "plate"))
+                for n in plate_stage.CONFIGS} if "plate" in stages else {}
+        pi_f = [pool.submit(plate_stage.run_intruder, args, pmode, n, S, os.path.join(work, "plate"))
+                for n in plate_stage.CONFIGS for S in pmode["S"]] if "plate" in stages else []
         bases = {th: analyse_base_flow(f.result()) for th, f in bf_f.items()}
         dpm_int = [it for f in in_f for it in f.result()]
+        free_dpm = [it for f in fr_f for it in free_stage.analyse_dpm(f.result(), fmode)]
+        plate_bases = {n: plate_stage.analyse_base(f.result()) for n, f in pb_f.items()}
+        plate_runs = [f.result() for f in pi_f]
     t_dpm = time.time() - t_start
 
     # mu(I) fitted on the fit angles' bulk points.
@@ -583,6 +490,38 @@ def main():
     with open(os.path.join(out, "report.md"), "a") as f:
         f.write("\n## 5. Quick-version checks (`--check`; tolerances justified in check())\n\n")
         f.write("\n".join(f"- {l}" for l in lines) + "\n")
+    # Chapter 5: plate shear (profiles, alpha, lift) and free intruders (c_d).
+    extra = []
+    if plate_bases:
+        t0 = time.time()
+        plate_law = plate_stage.fit_plate_law(plate_bases["vertical"])
+        plate_int = [plate_stage.analyse_intruder(r, plate_bases[r["name"]]) for r in plate_runs]
+        extra += plate_stage.report(out, plate_bases, plate_int, law, plate_law, "vertical")
+        extra.append(f"(plate analysis {time.time() - t0:.1f} s)\n")
+    if free_dpm:
+        th_eff = math.degrees(math.atan(b0["bulk_ci"]["ratio"][0]))
+        fw = os.path.join(work, "free_model")
+        unit = free_stage.run_model(args, fw, "dissertation_cd1", free_dpm, th_eff, b0["h"], phi0, law,
+                                    "dissertation", 1.0)
+        cd = free_stage.fit_cd(free_dpm, unit)
+        fitted = free_stage.run_model(args, fw, "dissertation_cd_fit", free_dpm, th_eff, b0["h"], phi0, law,
+                                      "dissertation", cd[0] if np.isfinite(cd[0]) else 1.0)
+        nw = free_stage.run_model(args, fw, "northwestern", free_dpm, th_eff, b0["h"], phi0, law, "northwestern")
+        extra += free_stage.report(out, free_dpm, fitted, unit, nw, cd, th_eff, b0["h"], phi0, fmode)
+        with open(os.path.join(out, "free_intruders.csv"), "w") as f:
+            w = csv.writer(f)
+            w.writerow(["set", "S", "D", "z_start", "window", "w_dpm", "w_dpm_ci", "w_model_cd1", "w_model_cd_fit",
+                        "w_northwestern", "c_d_fit", "c_d_fit_ci"])
+            for it, r1, rf, rn in zip(free_dpm, unit["rows"], fitted["rows"], nw["rows"]):
+                w.writerow([it["role"], it["S"], it["D"], f"{it['z0']:.4f}", f"{it['T']:.3f}", f"{it['w'][0]:.5g}",
+                            f"{it['w'][1]:.3g}", f"{r1['w']:.5g}", f"{rf['w']:.5g}", f"{rn['w']:.5g}",
+                            f"{cd[0]:.4g}", f"{cd[1]:.3g}"])
+    if t_dpm > 1.0:
+        with open(os.path.join(work, "total_wall_seconds.txt"), "w") as f:
+            f.write(f"{time.time() - t_start:.1f}\n")
+    if extra:
+        with open(os.path.join(out, "report.md"), "a") as f:
+            f.write("\n" + "\n".join(extra) + "\n")
     if not args.check:
         failures = []
     log(f"validation ({name}) done in {t_total:.0f} s: {out}/report.md")
@@ -706,7 +645,7 @@ def write_report(out, name, mode, bases, law, cont, dpm_int, c_fit, c_fit_ci, c_
              + (f"total wall time {t_total:.0f} s (DPM stages {t_dpm:.0f} s, run in parallel on 2 cores). "
                 if t_dpm > 1.0 else
                 f"DPM runs reused from an earlier invocation (--reuse; their wall times below are the "
-                f"original runs'), analysis {t_total:.0f} s. ")
+                f"original runs'{original_wall(out, name)}), analysis {t_total:.0f} s. ")
              + "Chute units d_b = 1, "
              "rho_p = 6/pi, g = 1. Every DPM number carries its 95 % confidence interval "
              "(base flow: Student t over the CG segments; intruders: batch means, "
@@ -902,13 +841,11 @@ def write_report(out, name, mode, bases, law, cont, dpm_int, c_fit, c_fit_ci, c_
     L.append(f"| intruder model | dissertation coefficients, stress angle | {model_eff['wall']:.1f} s |")
     L.append("")
     L.append("## 4. Not done yet\n")
-    L.append("Plate shear with vertical/horizontal gravity (profiles, sign of alpha, lift vs "
-             "gdot deta/dz V_p: hook `plate_shear` in README.md, DPM plate shear in progress elsewhere), "
-             "the split-bottom wedge, free intruders and the drag calibration (c_d), the "
-             "Northwestern model against the DPM, the mu_bp = 0 intruders (Fig. 2.4c), and the "
-             "theta-independence of the lift (Fig. A.1a). The full version (`--full`, ~5 h wall on two "
-             "free cores) had not been run when this slice was written; only its code path was "
-             "smoke-tested (`--full --scale 0.005`).\n")
+    L.append("The split-bottom wedge, the mu_bp = 0 intruders (Fig. 2.4c) and the theta-independence of "
+             "the lift (Fig. A.1a). Plate shear (chapter 5: profiles, alpha, lift) and free intruders "
+             "(c_d, the Northwestern model) are sections 6 and 7 of the --medium and --full versions. "
+             "The full version (`--full`, ~5 h wall on two free cores) has not been run here; only its "
+             "code path was smoke-tested (`--full --scale 0.005`).\n")
     text = "\n".join(L)
     with open(os.path.join(out, "report.md"), "w") as f:
         f.write(text)
@@ -919,6 +856,16 @@ def write_report(out, name, mode, bases, law, cont, dpm_int, c_fit, c_fit_ci, c_
             for k, (m, c) in b["bulk_ci"].items():
                 w.writerow([th, k, f"{m:.6g}", f"{c:.3g}", b["n"], f"{b['h']:.3f}", b["steps"]])
     return text
+
+
+def original_wall(out, name):
+    """The end-to-end wall time of the invocation that ran the DPM (stamp
+    written by main), for a report rebuilt with --reuse."""
+    p = os.path.join(out, f"runs_{name}", "total_wall_seconds.txt")
+    if os.path.exists(p):
+        with open(p) as f:
+            return f"; that invocation took {float(f.read()):.0f} s end to end"
+    return ""
 
 
 def plot_base(out, bases, cont, law):

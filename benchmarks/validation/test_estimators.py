@@ -1,0 +1,149 @@
+#!/usr/bin/python3
+"""Self-test of the validation's plate-shear and free-intruder estimators on
+synthetic data with known answers (ctest `validation_estimators`, < 2 s):
+
+1. Segment differencing: two cumulative scene outputs (profile.csv,
+   summary.csv) written from known per-segment means are split back into
+   those means (exact up to the CSV's printed digits).
+2. alpha = 1/(x - 1), x = d ln tau/d ln gdot, on the closed-form steady
+   profile of plate shear with gravity along the flow (p = P0 uniform,
+   tau = tau_H + w (H - z), gdot from a power-law flow curve
+   mu = a I^n, so x = n exactly and alpha = 1/(n - 1) at every depth),
+   sampled on the scene's 0.5 d bins: the only error is the +-1 d
+   least-squares slope of u, ~0.14 u'''/u' relative (= 0.14 (1/n)(1/n - 1)
+   (w/tau)^2, < 0.3 % here), so alpha within 1 %. With vertical gravity
+   (tau uniform, p hydrostatic) x = 0 and alpha = -1.
+3. Rise velocity: the coverage of the batch interval on synthetic paths
+   z(t) = z0 + w t + correlated noise (test_rise_velocity).
+"""
+import math
+import os
+import sys
+import tempfile
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import plate_stage as ps  # noqa: E402
+from vcommon import RHO_P  # noqa: E402
+
+FAILS = []
+
+
+def expect(cond, what):
+    print(("ok: " if cond else "FAILED: ") + what)
+    if not cond:
+        FAILS.append(what)
+
+
+def write_cumulative(d, k, z, u_sum, cnt_u, c_sum, N, walls):
+    with open(os.path.join(d, f"seg{k}_profile.csv"), "w") as f:
+        f.write("z,u_x,ci95,particles_per_sample,n_samples\n")
+        for j in range(len(z)):
+            f.write(f"{z[j]},{u_sum[j] / cnt_u[j]:.12g},0.1,{c_sum[j] / N:.12g},{int(cnt_u[j])}\n")
+    with open(os.path.join(d, f"seg{k}_summary.csv"), "w") as f:
+        f.write("quantity,mean,ci95,n_samples\n")
+        for q, (tot, n) in walls.items():
+            f.write(f"{q},{tot / n:.12g},0.1,{int(n)}\n")
+        for q, v in (("P0", 10), ("V", 1), ("area", 50), ("bulk_mass", 800), ("n_bulk", 800)):
+            f.write(f"{q},{v},,\n")
+
+
+def test_differencing():
+    z = np.arange(0.25, 10, 0.5)
+    segs = [dict(u=0.1 * z, c=np.full(len(z), 5.0), P_top=10.0, tau_top=4.0),
+            dict(u=0.3 * z + 1, c=np.full(len(z), 7.0), P_top=12.0, tau_top=5.0)]
+    n_per = [1000, 3000]
+    with tempfile.TemporaryDirectory() as d:
+        u_sum = np.zeros(len(z))
+        c_sum = np.zeros(len(z))
+        cnt = np.zeros(len(z))
+        N = 0
+        walls = {q: [0.0, 0] for q in ("P_top", "P_base", "tau_top", "tau_base", "plate_z")}
+        for k, (s, n) in enumerate(zip(segs, n_per)):
+            u_sum += s["u"] * n
+            cnt += n
+            c_sum += s["c"] * n
+            N += n
+            for q, v in (("P_top", s["P_top"]), ("P_base", s["P_top"] + 16), ("tau_top", s["tau_top"]),
+                         ("tau_base", s["tau_top"]), ("plate_z", 10.0)):
+                walls[q][0] += v * n
+                walls[q][1] += n
+            write_cumulative(d, k, z, u_sum, cnt, c_sum, N, {q: tuple(v) for q, v in walls.items()})
+        zz, got, _ = ps._segment_values(d, 2)
+    for k, s in enumerate(segs):
+        eu = float(np.max(np.abs(got[k]["u"] - s["u"])))
+        ec = float(np.max(np.abs(got[k]["counts"] - s["c"])))
+        ep = abs(got[k]["P_top"] - s["P_top"]) + abs(got[k]["tau_top"] - s["tau_top"])
+        expect(eu < 1e-9 and ec < 1e-9 and ep < 1e-9,
+               f"segment {k}: differenced means equal the written ones (u {eu:.1e}, counts {ec:.1e}, walls {ep:.1e})")
+
+
+def synthetic_base(name, n=0.25, a=0.9):
+    """Closed-form steady plate profile on the scene's bins (uniform density)."""
+    H, P0, A = 16.0, 100.0 if name == "horizontal" else 10.0, 50.0
+    weight = 16.0  # bulk weight per area
+    zf = np.linspace(0.0, H, 16001)
+    F = (H - zf) / H  # mass fraction above z (uniform density)
+    if name == "horizontal":
+        p = np.full_like(zf, P0)
+        tau = 35.0 + weight * F
+    else:
+        p = P0 + weight * F
+        tau = np.full_like(zf, 0.6 * P0)
+    mu = tau / p
+    I = (mu / a) ** (1.0 / n)  # power-law flow curve mu = a I^n: d ln mu/d ln I = n
+    gdot = I * np.sqrt(p / RHO_P)
+    u = np.concatenate([[0.0], np.cumsum(0.5 * (gdot[1:] + gdot[:-1]) * np.diff(zf))])
+    zb = np.arange(0.25, H, 0.5)
+    seg = dict(u=np.interp(zb, zf, u), counts=np.full(len(zb), 800 / len(zb)), P_top=p[-1], P_base=p[0],
+               tau_top=tau[-1], tau_base=tau[0], plate_z=H)
+    meta = dict(P0=P0, V=u[-1], area=A, bulk_mass=800.0, n_bulk=800.0)
+    return zb, seg, meta
+
+
+def test_alpha():
+    for name, n in (("horizontal", 0.25), ("horizontal", 0.1), ("vertical", 0.25)):
+        # a: mu(I = 0.1) = 0.42, so the bulk I lies in the flowing range.
+        zb, seg, meta = synthetic_base(name, n, a=0.42 / 0.1 ** n)
+        f = ps._fields(zb, seg, meta)
+        m = ps.bulk_mask(zb, f)
+        x = ps._slope(np.log(np.abs(f["gdot"][m])), np.log(np.abs(f["tau"][m])))
+        alpha = 1.0 / (x - 1.0)
+        exact = 1.0 / (n - 1.0) if name == "horizontal" else -1.0
+        expect(abs(alpha - exact) < 0.01 * abs(exact),
+               f"{name} gravity, mu = a I^{n:g}: alpha {alpha:.5f} vs {exact:.5f} (1 %)")
+        expect(m.sum() >= 10, f"  ({m.sum()} bulk bins, I {np.nanmin(f['I'][m]):.3f}-{np.nanmax(f['I'][m]):.3f})")
+
+
+def test_rise_velocity():
+    """Coverage of the batch interval: 200 synthetic paths z = z0 + w t +
+    integral of an Ornstein-Uhlenbeck velocity (correlation time 0.5, std
+    0.1: the DPM intruder's velocity decorrelates within ~1 time unit), 20
+    time units, 6 batches. A 95 % interval must cover w in 95 % of the paths:
+    with 200 paths the binomial 99.9 % range is 0.90-0.99."""
+    from scipy.signal import lfilter
+    import free_stage as fs
+    rng = np.random.default_rng(1)
+    dt, tau, sd, w_true = 0.01, 0.5, 0.1, 0.05
+    t = np.arange(0.0, 20.0, dt)
+    a = 1.0 - dt / tau
+    hits = 0
+    n = 200
+    for _ in range(n):
+        v = lfilter([sd * math.sqrt(1 - a * a)], [1.0, -a], rng.standard_normal(len(t)))
+        z = 10.0 + w_true * t + np.cumsum(v) * dt
+        w, c = fs.rise_velocity(t, z, 6)
+        hits += abs(w - w_true) <= c
+    cov = hits / n
+    expect(0.90 <= cov <= 0.99, f"rise-velocity interval covers the true w in {100 * cov:.1f} % of {n} paths "
+                                "(nominal 95 %, allowed 90-99 %)")
+
+
+if __name__ == "__main__":
+    test_differencing()
+    test_alpha()
+    test_rise_velocity()
+    if FAILS:
+        sys.exit(1)
+    print("all estimator checks passed")

@@ -1,0 +1,131 @@
+"""Helpers shared by the validation stages (run_validation.py and its
+chapter-5 / free-intruder stages): running a command with a log, CSV
+readers, confidence intervals, the mu(I) law."""
+import csv
+import math
+import os
+import subprocess
+import threading
+import time
+
+import numpy as np
+from scipy import stats
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.abspath(os.path.join(HERE, "..", ".."))
+RHO_P = 6.0 / math.pi
+# The chute law of intruder/README.md (scenes/chute.prm): mu_s = tan 20.94,
+# mu_2 = tan 32.76 deg, I0 = 0.723.
+DEFAULT_LAW = dict(mu_s=0.382663, dmu=0.260805, I0=0.723)
+
+LOCK = threading.Lock()
+
+
+def log(msg):
+    with LOCK:
+        print(msg, flush=True)
+
+
+def run(cmd, cwd, logfile, nice=False):
+    """Runs cmd, returns wall seconds; raises with the log tail on failure."""
+    if nice:
+        cmd = ["nice", "-n", "10"] + cmd
+    t0 = time.time()
+    with open(logfile, "w") as f:
+        r = subprocess.run(cmd, cwd=cwd, stdout=f, stderr=subprocess.STDOUT)
+    wall = time.time() - t0
+    if r.returncode != 0:
+        with open(logfile) as f:
+            tail = f.read()[-3000:]
+        raise RuntimeError(f"{' '.join(cmd)} failed ({r.returncode}):\n{tail}")
+    return wall
+
+
+def read_csv(path):
+    with open(path) as f:
+        r = csv.reader(f)
+        head = next(r)
+        rows = [row for row in r if row]
+    cols = {}
+    for k, h in enumerate(head):
+        vals = [row[k] for row in rows]
+        try:
+            cols[h] = np.array([float(v) for v in vals])
+        except ValueError:
+            cols[h] = vals
+    return cols
+
+
+def read_summary(path):
+    out = {}
+    with open(path) as f:
+        for line in f:
+            k, v = line.split()
+            try:
+                out[k] = float(v)
+            except ValueError:
+                out[k] = v
+    return out
+
+
+def widened(ci, r1):
+    """CI of correlated batch means widened by the AR(1) effective-sample-size
+    factor sqrt((1 + r1)/(1 - r1)) (r1 < 0: unchanged; r1 capped at 0.95)."""
+    if not np.isfinite(r1) or r1 <= 0:
+        return ci
+    r1 = min(r1, 0.95)
+    return ci * math.sqrt((1 + r1) / (1 - r1))
+
+
+def tofloat(v):
+    try:
+        return float(v)
+    except (TypeError, ValueError):
+        return float("nan")
+
+
+def cached(args, stamp, fn):
+    """--reuse: a finished run (its stamp file holds the wall time) is not rerun."""
+    if args.reuse and os.path.exists(stamp):
+        with open(stamp) as f:
+            return float(f.read())
+    wall = fn()
+    with open(stamp, "w") as f:
+        f.write(f"{wall}\n")
+    return wall
+
+
+def ci95(samples):
+    """Mean and 95 % half-width of independent samples (Student t)."""
+    a = np.asarray(samples, dtype=float)
+    n = len(a)
+    if n < 2:
+        return float(a.mean()), float("nan")
+    return float(a.mean()), float(stats.t.ppf(0.975, n - 1) * a.std(ddof=1) / math.sqrt(n))
+
+
+def fmt(m, c, digits=4):
+    if c is None or not np.isfinite(c):
+        return f"{m:.{digits}g}"
+    return f"{m:.{digits}g} ± {c:.2g}"
+
+
+def smooth_slope(z, u, half=1.0):
+    """|du/dz| by a least-squares line over z +- half (one d_b): the plain
+    central difference of a short-run CG profile is noisy, and the mean of
+    its absolute value is biased upward."""
+    out = np.empty_like(u)
+    for k in range(len(z)):
+        sel = np.abs(z - z[k]) <= half + 1e-9
+        out[k] = abs(np.polyfit(z[sel], u[sel], 1)[0]) if sel.sum() >= 3 else np.nan
+    return out
+
+
+def mu_law(I, mu_s, dmu, I0):
+    return mu_s + dmu / (I0 / I + 1.0)
+
+
+def inverse_law(mu, mu_s, dmu, I0):
+    return I0 * (mu - mu_s) / (mu_s + dmu - mu)
+
+
