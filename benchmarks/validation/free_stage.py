@@ -191,6 +191,9 @@ def report(out, ints, diss_fit, diss1, nw, cd, theta, h, phi, fm):
     L.append(f"**Fitted on the FIT intruders: c_d = {c_d:.3f} ± {c_d_ci:.3f}** (1/c_d = {inv:.3f} ± "
              f"{inv_ci:.3f}; 3D Stokes-like drag F_d = -c_d pi eta d_p lambda, A.5; the dissertation and "
              "SPEC leave it uncalibrated, the scene default is 1).\n")
+    if not np.isfinite(c_d):
+        L.append("No positive c_d fits the fit set (the DPM moves against the model or is not resolved); "
+                 "the 'fitted c_d' column and the plot use c_d = 1.\n")
     L.append("| set | S | D | z at window start | window | DPM w | model w (c_d = 1) | model w (fitted c_d) | "
              "(DPM - fit)/CI | Northwestern w | (DPM - NW)/CI | DPM lag_x | DPM wall |")
     L.append("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
@@ -200,20 +203,20 @@ def report(out, ints, diss_fit, diss1, nw, cd, theta, h, phi, fm):
                  f"{fmt(w, s, 3)} | {r1['w']:.4f} | {rf['w']:.4f} | {(w - rf['w']) / s:+.2f} | "
                  f"{rn['w']:.4f} | {(w - rn['w']) / s:+.2f} | {fmt(*it['lag'], 3)} | {it['wall']:.0f} s |")
     L.append("")
-    plot(out, ints, diss_fit, nw, c_d)
+    plot(out, ints, diss_fit, nw, diss_fit["c_d"], fitted=np.isfinite(c_d))
     L.append("![free intruders](free_trajectories.png)\n")
     L.append(f"| stage | wall |\n|---|---|\n| intruder model, c_d = 1 | {diss1['wall']:.2f} s |\n"
              f"| intruder model, fitted c_d | {diss_fit['wall']:.2f} s |\n| Northwestern model | {nw['wall']:.2f} s |\n")
     return L
 
 
-def plot(out, ints, diss_fit, nw, c_d):
+def plot(out, ints, diss_fit, nw, c_d, fitted=True):
     n = len(ints)
     fig, ax = plt.subplots(1, n, figsize=(4.2 * n, 4.2), squeeze=False)
     for a, it, rf, rn in zip(ax[0], ints, diss_fit["rows"], nw["rows"]):
         a.plot(it["t"], it["z"], "k-", lw=0.8, label="DPM z(t)")
         a.axvline(it["t0"], color="grey", ls=":", lw=0.8)
-        a.plot(it["t0"] + rf["t"], rf["z"], "r--", label=f"dissertation model, c_d = {c_d:.2f}")
+        a.plot(it["t0"] + rf["t"], rf["z"], "r--", label=f"dissertation model, c_d = {c_d:.2f}" + ("" if fitted else " (no c_d fits)"))
         a.plot(it["t0"] + rn["t"], rn["z"], "b-.", label="Northwestern model")
         a.set_title(f"{it['role']}: S = {it['S']:g}, D = {it['D']:.3g}", fontsize=9)
         a.set_xlabel("t since insertion")
