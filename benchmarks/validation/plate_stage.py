@@ -439,6 +439,11 @@ def plot_profiles(out, bases, chute_law, plate_law):
     plt.close(fig)
 
 
+def _err(v):
+    # matplotlib refuses an all-NaN error list (too few batches in a smoke run)
+    return np.nan_to_num(np.asarray(v, dtype=float), nan=0.0)
+
+
 def plot_lift(out, ints):
     fig, ax = plt.subplots(1, 3, figsize=(15, 4.3))
     for name, col in (("vertical", "C0"), ("horizontal", "C3")):
@@ -446,12 +451,12 @@ def plot_lift(out, ints):
         if not rs:
             continue
         S = [r["S"] for r in rs]
-        ax[0].errorbar(S, [r["FL"][0] for r in rs], yerr=[r["FL"][1] for r in rs], fmt="o", color=col,
+        ax[0].errorbar(S, [r["FL"][0] for r in rs], yerr=_err([r["FL"][1] for r in rs]), fmt="o", color=col,
                        label=CONFIGS[name]["label"])
-        ax[1].errorbar(S, [r["cLz"][0] for r in rs], yerr=[r["cLz"][1] for r in rs], fmt="o", color=col,
+        ax[1].errorbar(S, [r["cLz"][0] for r in rs], yerr=_err([r["cLz"][1] for r in rs]), fmt="o", color=col,
                        label=CONFIGS[name]["label"])
         if name == "vertical":  # the x balance is lift = drag only for g_x = 0
-            ax[2].errorbar(S, [r["cLx_over_cd"][0] for r in rs], yerr=[r["cLx_over_cd"][1] for r in rs],
+            ax[2].errorbar(S, [r["cLx_over_cd"][0] for r in rs], yerr=_err([r["cLx_over_cd"][1] for r in rs]),
                            fmt="o", color=col, label=CONFIGS[name]["label"])
     for a, yl in zip(ax, ("F_L,z", "c_Lz = -F_L,z / (phi B |gdot| deta/dz V_p)",
                           "c_Lx/c_d = -pi eta d_p lambda_x / (phi B gdot deta/dz V_p)")):
