@@ -14,8 +14,11 @@ import subprocess
 import sys
 
 granflow, scene, out = sys.argv[1:4]
-small = ["--set", "Cell/Split radius=16", "--set", "Cell/Outer radius=20",
-         "--set", "Cell/Fill height=4", "--set", "Cell/Omega=0.02",
+# Shallow (H = 3) with 8 d_b between the inner wall and the split: the band
+# stays near R_s (a cell as deep as its inner part is wide turns its whole
+# top layer).
+small = ["--set", "Cell/Split radius=20", "--set", "Cell/Outer radius=24",
+         "--set", "Cell/Fill height=3", "--set", "Cell/Omega=0.02",
          "--set", "Particles/Settling steps=50000", "--set", "Measurements/Start step=10000",
          "--set", "Measurements/Sample interval=100", "--set", "Output/Progress every=0"]
 
@@ -52,19 +55,24 @@ for name in ("top_omega.csv", "omega_profiles.csv"):
         failures.append(f"{name}: restarted run differs from the uninterrupted one")
 
 top = read(os.path.join(straight, "top_omega.csv"))
-top = [row for row in top if float(row["particles_per_sample"]) > 0.5]
-r_in, w_in = float(top[0]["r"]), float(top[0]["omega"])
-r_out, w_out = float(top[-1]["r"]), float(top[-1]["omega"])
-print(f"top layer: omega({r_in}) = {w_in:.3f}, omega({r_out}) = {w_out:.3f}")
-# The inner wall and bottom rest, the outer ones turn: 0.3 and 0.6 leave room
-# for the noise of a short run (CIs ~0.1) and the wall slip of a rough wall.
-if not w_in < 0.3:
+top = [row for row in top if float(row["particles_per_sample"]) >= 2.0]
+
+
+def mean_omega(rows):
+    return sum(float(row["omega"]) for row in rows) / max(1, len(rows))
+
+
+w_in = mean_omega([row for row in top if float(row["r"]) < 16])
+w_out = mean_omega([row for row in top if float(row["r"]) > 21])
+w_split_in = mean_omega([row for row in top if 16 <= float(row["r"]) < 20])
+print(f"top layer: omega = {w_in:.3f} (r < 16), {w_split_in:.3f} (16-20), {w_out:.3f} (r > 21)")
+# The inner wall and bottom rest, the outer ones turn: 0.25 and 0.6 leave room
+# for the noise of a short run (CIs ~0.1) and the slip at a rough wall.
+if not w_in < 0.25:
     failures.append(f"top layer next to the inner wall turns: omega = {w_in}")
 if not w_out > 0.6:
     failures.append(f"top layer next to the outer wall lags: omega = {w_out}")
-inner = [float(row["omega"]) for row in top if float(row["r"]) < 16]
-outer = [float(row["omega"]) for row in top if float(row["r"]) > 16]
-if not sum(outer) / len(outer) > sum(inner) / len(inner) + 0.3:
+if not w_out > w_split_in > w_in - 0.05:
     failures.append("omega does not rise across the split")
 
 bad = run(["--set", "Cell/Inner radius=6", "--set", "Output/Directory=" + os.path.join(out, "bad")],
