@@ -16,7 +16,8 @@
 //           of d_b particles whose near surface is r_f/2 behind it (the
 //           plate shear cell's backing before its flat walls), centres on r = R_i
 //           (at rest) and r = R_o (turning at Omega with the outer bottom),
-//           up to a little above the fill;
+//           up to 2 d_b above the top of the loose fill (no grain leaves
+//           over them while the fill settles);
 //   bulk:   N polydisperse spheres (diameters uniform in d_b (1 +- p)),
 //           N from the fill height H at an assumed settled packing fraction,
 //           inserted at random without overlaps, then settled under gravity
