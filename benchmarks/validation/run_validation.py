@@ -63,7 +63,8 @@ MODES = {
                   intruder_steps=48000, intruder_start=12000, voronoi=250),
     # medium: the quick version with 5x the steps (24 time units each) and
     # two more intruder pairs: fit S = 1.5, 2.4 and the S = 2 at x = 5; check
-    # S = 1, 3.2 and the S = 2 at x = 15 (all at z0 = 15; pairs 10 apart in x).
+    # S = 1, 3.2 and the S = 2 at x = 15 (at z0 = 15; pairs 10 apart in x),
+    # and a check pair S = 2, 3.2 at z0 = 23.
     "medium": dict(angles=[22.0], fit_angles=[22.0], segments=6, seg_steps=40000, spinup=0,
                    cg_every=50, dz=0.25,
                    intruder_runs=[dict(name="S2_pair_z15",
@@ -77,7 +78,13 @@ MODES = {
                                   dict(name="S2p4_S3p2_z15",
                                        spec="S=2.4,D=1,M=1,mode=tethered,k=20,x=5,z=15;"
                                             "S=3.2,D=1,M=1,mode=tethered,k=20,x=15,z=15",
-                                       roles=["fit", "check"])],
+                                       roles=["fit", "check"]),
+                                  # The second height (Fig. 2.4b's z0 = 23, nearer
+                                  # the surface: lower p, higher gdot), check set.
+                                  dict(name="S2_S3p2_z23",
+                                       spec="S=2,D=1,M=1,mode=tethered,k=20,x=5,z=23;"
+                                            "S=3.2,D=1,M=1,mode=tethered,k=20,x=15,z=23",
+                                       roles=["check", "check"])],
                    intruder_steps=240000, intruder_start=60000, voronoi=250),
     # full: 20..26 deg (fit on 21, 23, 25; check on 20, 22, 24, 26), 40 x
     # 10000 steps of CG after 200000 steps of spin-up at the new angle;
@@ -326,7 +333,7 @@ def main():
     g = ap.add_mutually_exclusive_group()
     g.add_argument("--quick", action="store_true", help="one angle, short runs (default)")
     g.add_argument("--medium", action="store_true",
-                   help="quick x 5 steps, S = 1, 1.5, 2, 2.4, 3.2 at z0 = 15, plate shear, free intruders (~20 min on 2 cores)")
+                   help="quick x 5 steps, S = 1, 1.5, 2, 2.4, 3.2 at z0 = 15 and S = 2, 3.2 at z0 = 23, plate shear, free intruders (~20 min on 2 cores)")
     g.add_argument("--full", action="store_true", help="20..26 deg, S = 1..3.2 at two heights (hours)")
     ap.add_argument("--check", action="store_true", help="assert the quick tolerances (ctest)")
     ap.add_argument("--build", default=os.path.join(ROOT, "build"))
