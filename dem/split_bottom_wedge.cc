@@ -100,13 +100,13 @@ void SplitBottomWedge::build()
   // Bulk: N from the fill height, inserted loosely above the bottom.
   const double r_lo = R_i + r_f + 0.5 * d * (1.0 + q_.polydispersity) + 0.05;
   const double r_hi = R_o - r_f - 0.5 * d * (1.0 + q_.polydispersity) - 0.05;
-  const double sector = 0.5 * theta * (R_o * R_o - R_i * R_i);
+  const double sector = sector_area(R_i, R_o);
   const double v_mean = M_PI / 6.0 * d * d * d * (1.0 + q_.polydispersity * q_.polydispersity);
   n_bulk_ = static_cast<std::size_t>(
     std::llround(q_.settled_packing_fraction * sector * q_.fill_height / v_mean));
   const double z_lo = r_f + 0.5 * d * (1.0 + q_.polydispersity) + 0.05;
   const double z_hi =
-    z_lo + n_bulk_ * v_mean / (q_.insertion_packing_fraction * 0.5 * theta * (r_hi * r_hi - r_lo * r_lo));
+    z_lo + n_bulk_ * v_mean / (q_.insertion_packing_fraction * sector_area(r_lo, r_hi));
   const double wall_top = z_hi + 2.0 * d;
 
   ParticleState p;
@@ -225,6 +225,16 @@ void SplitBottomWedge::build()
   surface_ = packing_fraction_ = std::numeric_limits<double>::quiet_NaN();
 }
 
+int SplitBottomWedge::radial_bin(double r) const
+{
+  return static_cast<int>(std::floor((r - q_.inner_radius) / o_.radial_bin_width));
+}
+
+double SplitBottomWedge::sector_area(double r0, double r1) const
+{
+  return 0.5 * (q_.wedge_angle * M_PI / 180.0) * (r1 * r1 - r0 * r0);
+}
+
 void SplitBottomWedge::finish_settling()
 {
   // The surface: per radial bin the mean of the highest 5 % of centres plus
@@ -235,7 +245,7 @@ void SplitBottomWedge::finish_settling()
     if (!p.fixed[i])
       {
         const double r = std::hypot(p.position[i].x, p.position[i].y);
-        const int b = static_cast<int>(std::floor((r - q_.inner_radius) / o_.radial_bin_width));
+        const int b = radial_bin(r);
         if (b >= 0 && b < static_cast<int>(n_r_))
           z[b].push_back(p.position[i].z);
       }
@@ -265,8 +275,7 @@ void SplitBottomWedge::finish_settling()
       if (!p.fixed[i] && r > r0 && r < r1 && x.z > z0 && x.z < z1)
         volume += 4.0 / 3.0 * M_PI * std::pow(p.radius[i], 3);
     }
-  packing_fraction_ = z1 > z0 ? volume / (0.5 * q_.wedge_angle * M_PI / 180.0 *
-                                          (r1 * r1 - r0 * r0) * (z1 - z0))
+  packing_fraction_ = z1 > z0 ? volume / (sector_area(r0, r1) * (z1 - z0))
                               : std::numeric_limits<double>::quiet_NaN();
   system_->set_group_rotation(turning_species, q_.omega);
 }
@@ -283,7 +292,7 @@ void SplitBottomWedge::sample()
         continue;
       const Vec3 &x = p.position[i], &v = p.velocity[i];
       const double r = std::hypot(x.x, x.y);
-      const int b = static_cast<int>(std::floor((r - q_.inner_radius) / o_.radial_bin_width));
+      const int b = radial_bin(r);
       if (r > q_.outer_radius + 2.0 * q_.diameter || r < q_.inner_radius - 2.0 * q_.diameter ||
           x.z < -q_.diameter)
         {

@@ -144,6 +144,10 @@ private:
   void build();
   void finish_settling();
   void sample();
+  /// Radial bin of radius r (may be outside [0, n_r_)).
+  int radial_bin(double r) const;
+  /// Area of the wedge's annular sector r0 < r < r1.
+  double sector_area(double r0, double r1) const;
 
   SplitBottomWedgeParameters q_;
   SplitBottomWedgeRunOptions o_;
