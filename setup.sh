@@ -10,7 +10,7 @@ here=$(cd "$(dirname "$0")" && pwd)
 build=${GRANFLOW_BUILD_DIR:-$here/build}
 
 packages=(libdeal.ii-dev cmake g++ make ccache libgtest-dev libboost-dev
-          openmpi-bin python3 python3-numpy python3-matplotlib)
+          openmpi-bin python3 python3-numpy python3-scipy python3-matplotlib)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
