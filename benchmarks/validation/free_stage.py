@@ -57,6 +57,16 @@ FREE_MODES = {
         dict(name="free_check", spec="S=3,D=1.6667,M=1,mode=free,x=5,z=22;S=3,D=1,M=1,mode=free,x=15,z=6",
              roles=["check", "check"]),
         dict(name="free_check2", spec="S=2,D=1,M=1,mode=free,x=5,z=6;S=2.4,D=0.5,M=1,mode=free,x=15,z=6",
+             roles=["check", "check"]),
+        # Heavy intruders (D = 3-5, beyond the dissertation's 1/6-5/3): the
+        # net weight (D - phi B) m g is 3-5x that of D = 5/3, so the sink
+        # velocity stands out of the velocity noise (~0.03 per 100 time units)
+        # and c_d is resolved; the check set (other S and D) tests that the
+        # drag is linear in the driving force, as the model assumes.
+        # Standalone: free_stage.py --runs free_heavy_fit,free_heavy_check.
+        dict(name="free_heavy_fit", spec="S=2,D=5,M=1,mode=free,x=5,z=24;S=3,D=5,M=1,mode=free,x=15,z=24",
+             roles=["fit", "fit"]),
+        dict(name="free_heavy_check", spec="S=2.4,D=4,M=1,mode=free,x=5,z=24;S=2,D=3,M=1,mode=free,x=15,z=24",
              roles=["check", "check"])]),
 }
 

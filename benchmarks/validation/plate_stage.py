@@ -310,8 +310,53 @@ def analyse_intruder(it, base):
                 wall=it["wall"])
 
 
+# ------------------------------------------------------------------ model
+def run_model(args, work, bases, ints, plate_law, c_L):
+    """The intruder stage on the Appendix-B closed form of each configuration
+    (`granflow scenes/plane_shear_intruders.prm`: the plate law fitted on the
+    vertical run, the DPM's H, P0, V, g and bulk phi), tethered at the DPM's
+    z0 with its k_s, Voronoi buoyancy c = -1.2, the viscosity-gradient lift
+    with the chute-fitted c_L. Returns {(name, S): row} with the model's lift
+    F_L,z at its tether equilibrium and the base-flow fields there."""
+    out = {}
+    for name, b in bases.items():
+        cfg = CONFIGS[name]
+        Ss = sorted(r["S"] for r in ints if r["name"] == name)
+        if not Ss:
+            continue
+        pm = b["pm"]
+        d = os.path.join(work, f"plate_model_{name}")
+        os.makedirs(d, exist_ok=True)
+        phi = float(np.nanmean(b["prof"]["phi"][0][b["bulk"]]))
+        spec = "; ".join(f"S={S:g}, D=1, z={cfg['z0']:g}, mode=tethered, k={pm['k']:g}" for S in Ss)
+        gravity = (["Plane shear/Gravity direction=vertical", "Plane shear/Gravity=1"] if cfg["angle"] == 0.0
+                   else ["Plane shear/Gravity direction=horizontal", "Plane shear/Along-flow gravity=1"])
+        sets = gravity + [f"Plane shear/Gap={b['ci']['H'][0]}", f"Plane shear/Plate pressure={cfg['P0']}",
+                          f"Plane shear/Plate velocity={cfg['V']}", f"Material/Solids fraction={phi}",
+                          f"Material/Particle density={RHO_P}", f"Material/mu_s={plate_law['mu_s']}",
+                          f"Material/Delta mu={plate_law['dmu']}", f"Material/I0={plate_law['I0']}",
+                          f"Intruders/Intruders={spec}", "Force model/Model=dissertation",
+                          "Force model/Dissertation/Buoyancy=voronoi",
+                          "Force model/Dissertation/Voronoi exponent=-1.2",
+                          "Force model/Dissertation/Lift=viscosity_gradient",
+                          f"Force model/Dissertation/c_Lx={c_L}", f"Force model/Dissertation/c_Lz={c_L}",
+                          "Integrator/End time=50", "Output/Paths=false", f"Output/Directory={d}"]
+        cmd = [os.path.join(args.build, "granflow"), os.path.join(ROOT, "scenes", "plane_shear_intruders.prm")]
+        for st in sets:
+            cmd += ["--set", st]
+        wall = run(cmd, ROOT, os.path.join(d, "log.txt"))
+        tr = read_csv(os.path.join(d, "intruders.csv"))
+        for k, S in enumerate(Ss):
+            sel = np.where(tr["id"] == k)[0]
+            j = sel[-1]  # the last row: the tether equilibrium
+            out[(name, S)] = dict(z=float(tr["z"][j]), FL=float(tr["F_viscosity_lift_z"][j]),
+                                  gdot=float(tr["gdot"][j]), eta=float(tr["eta"][j]),
+                                  deta=float(tr["deta_dz"][j]), wall=wall, c_L=c_L)
+    return out
+
+
 # ------------------------------------------------------------------ report
-def report(out, bases, ints, chute_law, plate_law, fit_name):
+def report(out, bases, ints, chute_law, plate_law, fit_name, models=None):
     L = ["## 6. Plate-driven shear (chapter 5): profiles, alpha (Appendix B), lift (Fig. 5.6)\n"]
     pm = next(iter(bases.values()))["pm"]
     L.append("DPM: `granflow scenes/dpm_plate_shear.prm` (3D, 800 spheres of d in [0.8, 1.2], "
@@ -394,6 +439,56 @@ def report(out, bases, ints, chute_law, plate_law, fit_name):
     L.append("")
     plot_lift(out, ints)
     L.append("![plate lift](plate_lift.png)\n")
+    if models:
+        L += _model_section(ints, models, plate_law)
+    return L
+
+
+def _model_section(ints, models, plate_law):
+    """The intruder stage on the closed-form plate flow against the DPM:
+    the base-flow fields at the intruder and the lift with the chute's c_L."""
+    c_L = next(iter(models.values()))["c_L"]
+    L = ["### The intruder stage on the closed-form plate flow\n",
+         "`granflow scenes/plane_shear_intruders.prm` on the Appendix-B solution of each configuration "
+         f"(the plate law above: mu_s = {plate_law['mu_s']:.4f}, dmu = {plate_law['dmu']:.4f}, "
+         f"I0 = {plate_law['I0']:.4f}; the DPM's H, P0, V, g and bulk phi), the same S, z0 and k_s, "
+         f"Voronoi buoyancy c = -1.2, the viscosity-gradient lift with the chute-fitted c_L = {c_L:.3g} "
+         "(section 2): the whole chain that a user of the hybrid solver would run, fields and forces "
+         "predicted, nothing taken from this DPM run but its macroscopic settings. "
+         "'model/DPM' columns are ratios; the DPM F_L,z carries its 95 % interval.\n",
+         "| configuration | S | gdot DPM / model | eta DPM / model | deta/dz DPM / model | F_L,z DPM | "
+         "F_L,z model | model/DPM | = fields (gdot deta/dz, model/DPM) | x c_L (chute c_L / c_Lz DPM) |",
+         "|---|---|---|---|---|---|---|---|---|---|"]
+    ratios = {}
+    for r in sorted(ints, key=lambda r: (r["name"], r["S"])):
+        m = models.get((r["name"], r["S"]))
+        if m is None:
+            continue
+        ratio = m["FL"] / r["FL"][0] if r["FL"][0] != 0 else float("nan")
+        ratios.setdefault(r["name"], []).append(ratio)
+        L.append(f"| {CONFIGS[r['name']]['label']} | {r['S']:g} | {r['gdot']:.3f} / {abs(m['gdot']):.3f} | "
+                 f"{r['eta']:.1f} / {m['eta']:.1f} | {r['deta']:.2f} / {m['deta']:.2f} | {fmt(*r['FL'], 3)} | "
+                 f"{m['FL']:.3g} | {ratio:.2f} | {abs(m['gdot'] * m['deta'] / (r['gdot'] * r['deta'])):.2f} | "
+                 f"{c_L / r['cLz'][0]:.2f} (c_Lz = {fmt(*r['cLz'], 3)}) |")
+    L.append("")
+    L.append("")
+    rows = [(r, models[(r["name"], r["S"])]) for r in ints if (r["name"], r["S"]) in models]
+    same_sign = sum(1 for r, m in rows if m["FL"] * r["FL"][0] > 0)
+    within = sum(1 for r, m in rows if abs(m["FL"] - r["FL"][0]) <= r["FL"][1])
+    allr = [m["FL"] / r["FL"][0] for r, m in rows if r["FL"][0] != 0]
+    L.append(f"- Direction: the model's lift has the DPM's sign for {same_sign} of {len(rows)} intruders "
+             "(towards low viscosity in both gravity directions).")
+    if allr:
+        L.append(f"- Size with the chute's c_L: model/DPM = {min(allr):.2f} ... {max(allr):.2f}; the model is "
+                 f"within the DPM's 95 % interval for {within} of {len(rows)}. The chute-calibrated c_L "
+                 "transfers to the plate cell only where that holds; the last column is the c_L the "
+                 "plate itself asks for, with the DPM's fields.")
+    L.append("- The ratio splits into a base-flow factor (the closed form's gdot deta/dz at z0 over the "
+             "DPM's) and a coefficient factor (the chute's c_L over the c_Lz this cell asks for with the "
+             "DPM's own fields); phi B and V_p are the same on both sides. Where the closed form's gdot "
+             "at z0 is lower and its eta higher than the DPM's (columns 3-4), their product, which sets "
+             "the lift, differs less (column 9). With vertical gravity the local law puts the shear "
+             "right under the plate, where tau/p approaches mu_s + dmu and I diverges.\n")
     return L
 
 

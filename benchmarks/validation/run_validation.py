@@ -46,6 +46,7 @@ from scipy import optimize, stats
 
 import free_stage
 import plate_stage
+import trend_stage
 from vcommon import (DEFAULT_LAW, HERE, LOCK, RHO_P, ROOT, cached, ci95, fmt, inverse_law, log,
                      mu_law, read_csv, read_summary, run, smooth_slope, tofloat, widened)
 
@@ -336,6 +337,10 @@ def main():
                    help="quick x 5 steps, S = 1, 1.5, 2, 2.4, 3.2 at z0 = 15 and S = 2, 3.2 at z0 = 23, plate shear, free intruders (~20 min on 2 cores)")
     g.add_argument("--full", action="store_true", help="20..26 deg, S = 1..3.2 at two heights (hours)")
     ap.add_argument("--check", action="store_true", help="assert the quick tolerances (ctest)")
+    ap.add_argument("--angles", action="store_true",
+                    help="with --quick or --medium: also the base flow at 20, 21, 23, 24, 25, 26 deg "
+                         "(the same CG segments after a spin-up at the new angle), mu(I) fitted on 21, 23, "
+                         "25 and checked on 20, 22, 24, 26, as --full")
     ap.add_argument("--build", default=os.path.join(ROOT, "build"))
     ap.add_argument("--out", default=os.path.join(HERE, "results"))
     ap.add_argument("--peers", default=os.path.join(ROOT, "..", "shared", "peers", "chute"))
@@ -344,12 +349,15 @@ def main():
     ap.add_argument("--scale", type=float, default=1.0,
                     help="multiply every step count (smoke tests of the full path; not a result)")
     ap.add_argument("--stages", default="",
-                    help="chute[,plate][,free] (default: chute for --quick, all three otherwise)")
+                    help="chute[,plate][,free][,trends] (default: chute for --quick, all four otherwise)")
     ap.add_argument("--reuse", action="store_true",
                     help="do not rerun DPM runs that finished before (report work)")
     args = ap.parse_args()
     name = "full" if args.full else "medium" if args.medium else "quick"
     mode = dict(MODES[name])
+    if args.angles and name != "full":
+        mode.update(angles=MODES["full"]["angles"], fit_angles=MODES["full"]["fit_angles"],
+                    spinup=MODES["full"]["spinup"])
     mode["scale"] = args.scale
     if args.scale != 1.0:
         for k in ("seg_steps", "spinup", "intruder_steps", "intruder_start"):
@@ -369,12 +377,13 @@ def main():
     if not os.path.exists(os.path.join(args.peers, "chute_settled.data")):
         sys.exit(f"run_validation: no peers' chute state in {args.peers}")
     stages = set(args.stages.split(",")) if args.stages else (
-        {"chute"} if name == "quick" else {"chute", "plate", "free"})
-    unknown = stages - {"chute", "plate", "free"}
+        {"chute"} if name == "quick" else {"chute", "plate", "free", "trends"})
+    unknown = stages - {"chute", "plate", "free", "trends"}
     if unknown or "chute" not in stages:
-        sys.exit(f"run_validation: --stages: give chute plus any of plate, free (got {args.stages})")
+        sys.exit(f"run_validation: --stages: give chute plus any of plate, free, trends (got {args.stages})")
     pmode = plate_stage.scale_mode(plate_stage.PLATE_MODES["full" if name == "full" else "medium"], args.scale)
     fmode = free_stage.scale_mode(free_stage.FREE_MODES["full" if name == "full" else "medium"], args.scale)
+    tmode = trend_stage.scale_mode(trend_stage.TREND_MODES["full" if name == "full" else "medium"], args.scale)
     t_start = time.time()
     log(f"validation ({name}): DPM base flow at {mode['angles']} deg, "
         f"{len(mode['intruder_runs'])} DPM intruder run(s), stages {sorted(stages)}, {args.jobs} in parallel")
@@ -387,6 +396,8 @@ def main():
                 for r in mode["intruder_runs"]]
         # Chapter-5 plate shear and free intruders (medium, full): after the
         # chute runs in the queue, longest first.
+        tr_f = [pool.submit(trend_stage.run_dpm, args, tmode, r, os.path.join(work, "trends"))
+                for r in tmode["runs"]] if "trends" in stages else []
         fr_f = [pool.submit(free_stage.run_dpm, args, fmode, r, os.path.join(work, "free"))
                 for r in fmode["runs"]] if "free" in stages else []
         pb_f = {n: pool.submit(plate_stage.run_base, args, pmode, n, os.path.join(work, "plate"))
@@ -396,6 +407,7 @@ def main():
         bases = {th: analyse_base_flow(f.result()) for th, f in bf_f.items()}
         dpm_int = [it for f in in_f for it in f.result()]
         free_dpm = [it for f in fr_f for it in free_stage.analyse_dpm(f.result(), fmode)]
+        trend_dpm = [it for f in tr_f for it in trend_stage.analyse(f.result(), tmode)]
         plate_bases = {n: plate_stage.analyse_base(f.result()) for n, f in pb_f.items()}
         plate_runs = [f.result() for f in pi_f]
     t_dpm = time.time() - t_start
@@ -503,7 +515,9 @@ def main():
         t0 = time.time()
         plate_law = plate_stage.fit_plate_law(plate_bases["vertical"])
         plate_int = [plate_stage.analyse_intruder(r, plate_bases[r["name"]]) for r in plate_runs]
-        extra += plate_stage.report(out, plate_bases, plate_int, law, plate_law, "vertical")
+        plate_models = plate_stage.run_model(args, os.path.join(work, "plate_model"), plate_bases, plate_int,
+                                             plate_law, c_L_fit)
+        extra += plate_stage.report(out, plate_bases, plate_int, law, plate_law, "vertical", plate_models)
         extra.append(f"(plate analysis {time.time() - t0:.1f} s)\n")
     if free_dpm:
         th_eff = math.degrees(math.atan(b0["bulk_ci"]["ratio"][0]))
@@ -523,6 +537,10 @@ def main():
                 w.writerow([it["role"], it["S"], it["D"], f"{it['z0']:.4f}", f"{it['T']:.3f}", f"{it['w'][0]:.5g}",
                             f"{it['w'][1]:.3g}", f"{r1['w']:.5g}", f"{rf['w']:.5g}", f"{rn['w']:.5g}",
                             f"{cd[0]:.4g}", f"{cd[1]:.3g}"])
+    if trend_dpm:
+        models = trend_stage.run_models(args, os.path.join(work, "trend_model"), trend_dpm, run_model, law,
+                                        b0["h"], phi0, c_fit, c_L_fit)
+        extra += trend_stage.report(out, trend_dpm, models, tmode, b0["h"], phi0)
     if t_dpm > 1.0:
         with open(os.path.join(work, "total_wall_seconds.txt"), "w") as f:
             f.write(f"{time.time() - t_start:.1f}\n")
@@ -647,6 +665,8 @@ def write_report(out, name, mode, bases, law, cont, dpm_int, c_fit, c_fit_ci, c_
     L = []
     L.append(f"# Validation report ({name} version)\n")
     scale = f" --scale {mode['scale']:g}" if mode.get("scale", 1.0) != 1.0 else ""
+    if name != "full" and len(mode["angles"]) > 1:
+        scale = " --angles" + scale
     L.append(f"Written by `benchmarks/validation/run_validation.py --{name}{scale}` on "
              f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}; "
              + (f"total wall time {t_total:.0f} s (DPM stages {t_dpm:.0f} s, run in parallel on 2 cores). "
@@ -848,11 +868,12 @@ def write_report(out, name, mode, bases, law, cont, dpm_int, c_fit, c_fit_ci, c_
     L.append(f"| intruder model | dissertation coefficients, stress angle | {model_eff['wall']:.1f} s |")
     L.append("")
     L.append("## 4. Not done yet\n")
-    L.append("The split-bottom wedge, the mu_bp = 0 intruders (Fig. 2.4c) and the theta-independence of "
-             "the lift (Fig. A.1a). Plate shear (chapter 5: profiles, alpha, lift) and free intruders "
-             "(c_d, the Northwestern model) are sections 6 and 7 of the --medium and --full versions. "
-             "The full version (`--full`, ~5 h wall on two free cores) has not been run here; only its "
-             "code path was smoke-tested (`--full --scale 0.005`).\n")
+    L.append("The split-bottom wedge has its own driver and report (`benchmarks/validation/split_bottom/`). "
+             "Plate shear (chapter 5: profiles, alpha, lift, the intruder stage on the closed-form plate "
+             "flow), free intruders (c_d, the Northwestern model) and the S = 2.4 intruders across "
+             "friction, depth and angle (Figs. 2.4c, A.1) are sections 6, 7 and 8 of the --medium and "
+             "--full versions. The full version (`--full`, ~6 h wall on two free cores) has not been run "
+             "here; only its code path was smoke-tested (`--full --scale 0.005`).\n")
     text = "\n".join(L)
     with open(os.path.join(out, "report.md"), "w") as f:
         f.write(text)

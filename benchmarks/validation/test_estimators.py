@@ -15,6 +15,10 @@ synthetic data with known answers (ctest `validation_estimators`, < 2 s):
    (tau uniform, p hydrostatic) x = 0 and alpha = -1.
 3. Rise velocity: the coverage of the batch interval on synthetic paths
    z(t) = z0 + w t + correlated noise (test_rise_velocity).
+4. The S = 2.4 trend tests (trend_stage): exact slopes of noise-free lines,
+   and the coverage of the weighted-slope and replica-pair intervals on
+   Gaussian data with known 95 % half-widths (test_trend_estimators), and
+   of the 8-block interval on correlated series (test_block_ci).
 """
 import math
 import os
@@ -140,10 +144,59 @@ def test_rise_velocity():
                                 "(nominal 95 %, allowed 90-99 %)")
 
 
+def test_trend_estimators():
+    """weighted_slope returns the exact slope of a line and a 95 % half-width
+    that covers the true slope in 95 % of noisy draws (unequal known
+    half-widths, as the DPM intervals); combine's pair interval likewise.
+    2000 draws: the binomial 99.9 % range of the coverage is 0.934-0.965."""
+    import trend_stage as ts
+    x = np.array([10.0, 15.0, 15.0, 20.0, 25.0])
+    c = np.array([0.7, 0.5, 1.1, 0.76, 0.58])  # 95 % half-widths
+    s, _ = ts.weighted_slope(x, 0.3 - 0.02 * x, c)
+    expect(abs(s + 0.02) < 1e-12, f"weighted slope of an exact line: {s:.15f} (-0.02)")
+    rng = np.random.default_rng(7)
+    n, hits, hits_pair = 2000, 0, 0
+    for _ in range(n):
+        y = 0.3 - 0.02 * x + c / 1.96 * rng.standard_normal(len(x))
+        s, sc = ts.weighted_slope(x, y, c)
+        hits += abs(s + 0.02) <= sc
+        reps = [dict(v=(0.5 + c[k] / 1.96 * rng.standard_normal(), c[k])) for k in (1, 2)]
+        m, mc = ts.combine(reps, "v")
+        hits_pair += abs(m - 0.5) <= mc
+    for name, h in (("weighted slope", hits), ("replica pair", hits_pair)):
+        expect(0.934 <= h / n <= 0.965, f"{name} interval covers the truth in {100 * h / n:.1f} % of {n} draws "
+                                        "(nominal 95 %, allowed 93.4-96.5 %)")
+
+
+def test_block_ci():
+    """Coverage of vcommon.block_ci (8 blocks) on Ornstein-Uhlenbeck series
+    of 34 time units (a trend run's averaged window) with correlation time 1,
+    i.e. blocks of ~4 correlation times: measured 92.5 % over 4000 series.
+    Allowed 89-97 % over 1000 series (the binomial 99.9 % range around 0.925
+    is 0.90-0.95); an estimator with independent-sample intervals (~11 %
+    here) or a wrong t quantile fails. With blocks of 2 correlation times
+    the coverage falls to ~88 %, of 1 to ~78 %: the report's replica check is
+    the empirical test of the intervals."""
+    from scipy.signal import lfilter
+    from vcommon import block_ci
+    rng = np.random.default_rng(3)
+    dt, T, tau, n = 0.01, 34.0, 1.0, 1000
+    a = 1.0 - dt / tau
+    hits = 0
+    for _ in range(n):
+        v = lfilter([math.sqrt(1 - a * a)], [1.0, -a], rng.standard_normal(int(T / dt) + 2000))[2000:]
+        m, c, _ = block_ci(v)
+        hits += abs(m) <= c
+    expect(0.89 <= hits / n <= 0.97, f"8-block interval covers the true mean in {100 * hits / n:.1f} % of {n} "
+                                     "correlated series (allowed 89-97 %)")
+
+
 if __name__ == "__main__":
     test_differencing()
     test_alpha()
     test_rise_velocity()
+    test_trend_estimators()
+    test_block_ci()
     if FAILS:
         sys.exit(1)
     print("all estimator checks passed")

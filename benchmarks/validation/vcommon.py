@@ -104,6 +104,21 @@ def ci95(samples):
     return float(a.mean()), float(stats.t.ppf(0.975, n - 1) * a.std(ddof=1) / math.sqrt(n))
 
 
+def block_ci(x, n_blocks=8):
+    """Mean and 95 % half-width of a correlated time series from the means of
+    n_blocks consecutive blocks (Student t, n_blocks - 1 dof), and the lag-1
+    correlation of those block means. The tethered intruders' forces stay
+    correlated over several time units (their height wanders with the local
+    packing), so the longest blocks that still give a usable t quantile are
+    taken (Flyvbjerg-Petersen blocking at its last level)."""
+    a = np.asarray(x, dtype=float)
+    b = len(a) // n_blocks
+    m = a[:b * n_blocks].reshape(n_blocks, b).mean(axis=1)
+    r1 = float(np.corrcoef(m[:-1], m[1:])[0, 1]) if n_blocks > 2 else float("nan")
+    half = float(stats.t.ppf(0.975, n_blocks - 1) * m.std(ddof=1) / math.sqrt(n_blocks))
+    return float(a.mean()), half, r1
+
+
 def fmt(m, c, digits=4):
     if c is None or not np.isfinite(c):
         return f"{m:.{digits}g}"

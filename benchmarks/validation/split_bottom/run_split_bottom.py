@@ -17,7 +17,7 @@ particles less than 1.5 d_b below the surface; the continuum profile is taken
 at the layer's mean depth (0.75 d_b below its top).
 
 usage: run_split_bottom.py --build BUILD [--out DIR] [--reuse] [--omega W]
-       [--steps N --start-step N]   (shorter runs)  [--rate-check OMEGA2]
+       [--fill-height H] [--steps N --start-step N]   (shorter runs)  [--rate-check OMEGA2]
 Full version (results/): --rate-check 0.008, ~8 + 8 min of DPM and ~2 min of
 continuum on this 2-core machine.
 """
@@ -79,6 +79,8 @@ def main():
     ap.add_argument("--out", default=os.path.join(HERE, "results"))
     ap.add_argument("--reuse", action="store_true", help="keep an existing DPM run in OUT/dpm")
     ap.add_argument("--omega", type=float, default=None, help="Cell/Omega of both runs")
+    ap.add_argument("--fill-height", type=float, default=None,
+                    help="Cell/Fill height of the DPM wedge (the continuum takes the DPM's settled surface)")
     ap.add_argument("--steps", type=int, default=None)
     ap.add_argument("--start-step", type=int, default=None)
     ap.add_argument("--rate-check", type=float, default=None, metavar="OMEGA",
@@ -93,6 +95,8 @@ def main():
     dpm_set = ["--set", "Output/Directory=" + dpm_dir]
     if a.omega:
         dpm_set += ["--set", f"Cell/Omega={a.omega}"]
+    if a.fill_height:
+        dpm_set += ["--set", f"Cell/Fill height={a.fill_height}"]
     if a.steps:
         dpm_set += ["--set", f"Particles/Steps={a.steps}"]
     if a.start_step is not None:
