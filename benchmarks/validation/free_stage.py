@@ -35,9 +35,8 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
-from scipy import stats
 
-from vcommon import ROOT, cached, ci95, fmt, log, read_csv, run
+from vcommon import ROOT, ci95, fmt, log, read_csv, run, run_dpm_chute
 
 FREE_MODES = {
     # medium: two runs of 200,000 steps (20 time units) each; fit: a heavy
@@ -81,14 +80,7 @@ def scale_mode(fm, scale):
 
 def run_dpm(args, fm, r, work):
     d = os.path.join(work, r["name"])
-    os.makedirs(d, exist_ok=True)
-    cmd = [os.path.join(args.build, "granflow"), os.path.join(ROOT, "scenes", "dpm_chute.prm"),
-           "--set", f"Particles/Data file={os.path.join(args.peers, 'chute_settled.data')}",
-           "--set", f"Particles/Steps={fm['steps']}", "--set", f"Intruders/Intruders={r['spec']}",
-           "--set", "Measurements/Start step=0", "--set", "Measurements/Voronoi interval=0",
-           "--set", "Checkpoint/Every=0", "--set", f"Output/Directory={d}"]
-    wall = cached(args, os.path.join(d, "wall_seconds.txt"),
-                  lambda: run(cmd, ROOT, os.path.join(d, "log.txt"), nice=args.nice))
+    wall = run_dpm_chute(args, d, r["spec"], fm["steps"], 0, 0)
     log(f"  DPM free intruders {r['name']} done ({wall:.0f} s)")
     return dict(run=r, dir=d, wall=wall)
 

@@ -29,10 +29,7 @@ import argparse
 import csv
 import math
 import os
-import shutil
-import subprocess
 import sys
-import threading
 import time
 import warnings
 from concurrent.futures import ThreadPoolExecutor
@@ -47,8 +44,8 @@ from scipy import optimize, stats
 import free_stage
 import plate_stage
 import trend_stage
-from vcommon import (DEFAULT_LAW, HERE, LOCK, RHO_P, ROOT, cached, ci95, fmt, inverse_law, log,
-                     mu_law, read_csv, read_summary, run, smooth_slope, tofloat, widened)
+from vcommon import (DEFAULT_LAW, HERE, RHO_P, ROOT, cached, ci95, fmt, log,
+                     mu_law, read_csv, read_summary, run, run_dpm_chute, smooth_slope, tofloat, widened)
 
 MODES = {
     # quick: one angle, 6 x 8000 steps (4.8 time units) of CG; two S = 2
@@ -266,16 +263,7 @@ def continuum_errors(base, cont):
 # ------------------------------------------------------------------ stage 2
 def run_dpm_intruders(args, mode, r, work):
     d = os.path.join(work, r["name"])
-    os.makedirs(d, exist_ok=True)
-    cmd = [os.path.join(args.build, "granflow"), os.path.join(ROOT, "scenes", "dpm_chute.prm"),
-           "--set", f"Particles/Data file={os.path.join(args.peers, 'chute_settled.data')}",
-           "--set", f"Particles/Steps={mode['intruder_steps']}",
-           "--set", f"Intruders/Intruders={r['spec']}",
-           "--set", f"Measurements/Start step={mode['intruder_start']}",
-           "--set", f"Measurements/Voronoi interval={mode['voronoi']}",
-           "--set", "Checkpoint/Every=0", "--set", f"Output/Directory={d}"]
-    wall = cached(args, os.path.join(d, "wall_seconds.txt"),
-                  lambda: run(cmd, ROOT, os.path.join(d, "log.txt"), nice=args.nice))
+    wall = run_dpm_chute(args, d, r["spec"], mode["intruder_steps"], mode["intruder_start"], mode["voronoi"])
     log(f"  DPM intruders {r['name']} done ({wall:.0f} s)")
     prof = read_csv(os.path.join(d, "profile.csv"))
     m = read_csv(os.path.join(d, "intruders.csv"))
@@ -440,7 +428,6 @@ def main():
     b0 = bases[th0]
     phi0 = b0["bulk_ci"]["phi"][0]
     fit_set = [it for it in dpm_int if it["role"] == "fit"]
-    chk_set = [it for it in dpm_int if it["role"] == "check"]
     # Buoyancy exponent c from phi_p of the fit intruders with S != 1
     # (phi_p = (phi - 1) S^c + 1 -> c = ln((1 - phi_p)/(1 - phi)) / ln S),
     # weighted least squares in ln S.

@@ -50,7 +50,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from vcommon import ROOT, block_ci, cached, fmt, log, read_csv, run, tofloat, widened
+from vcommon import block_ci, fmt, log, read_csv, run_dpm_chute, tofloat, widened
 
 
 def _pair(z_a, z_b, M=1):
@@ -93,19 +93,9 @@ def _spinup(tm, r):
 
 
 def run_dpm(args, tm, r, work):
-    d = os.path.join(work, r["name"])
-    os.makedirs(d, exist_ok=True)
     spin = _spinup(tm, r)
-    cmd = [os.path.join(args.build, "granflow"), os.path.join(ROOT, "scenes", "dpm_chute.prm"),
-           "--set", f"Particles/Data file={os.path.join(args.peers, 'chute_settled.data')}",
-           "--set", f"Chute/Inclination={r['theta']}",
-           "--set", f"Particles/Steps={tm['steps'] + spin}",
-           "--set", f"Intruders/Intruders={r['spec']}",
-           "--set", f"Measurements/Start step={tm['start'] + spin}",
-           "--set", f"Measurements/Voronoi interval={tm['voronoi']}",
-           "--set", "Checkpoint/Every=0", "--set", f"Output/Directory={d}"]
-    wall = cached(args, os.path.join(d, "wall_seconds.txt"),
-                  lambda: run(cmd, ROOT, os.path.join(d, "log.txt"), nice=args.nice))
+    d = os.path.join(work, r["name"])
+    wall = run_dpm_chute(args, d, r["spec"], tm["steps"] + spin, tm["start"] + spin, tm["voronoi"], r["theta"])
     log(f"  DPM trend intruders {r['name']} done ({wall:.0f} s)")
     return dict(run=r, dir=d, wall=wall, spinup=spin)
 

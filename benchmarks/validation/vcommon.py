@@ -41,6 +41,23 @@ def run(cmd, cwd, logfile, nice=False):
     return wall
 
 
+def run_dpm_chute(args, d, spec, steps, start, voronoi, theta=None):
+    """One `granflow scenes/dpm_chute.prm` run from the peers' state into d
+    (intruders `spec`, averaged from step `start`, Voronoi every `voronoi`
+    steps, 0: none; theta: the inclination, None: the scene's 22 deg), or
+    its recorded wall time under --reuse."""
+    os.makedirs(d, exist_ok=True)
+    cmd = [os.path.join(args.build, "granflow"), os.path.join(ROOT, "scenes", "dpm_chute.prm"),
+           "--set", f"Particles/Data file={os.path.join(args.peers, 'chute_settled.data')}",
+           "--set", f"Particles/Steps={steps}", "--set", f"Intruders/Intruders={spec}",
+           "--set", f"Measurements/Start step={start}", "--set", f"Measurements/Voronoi interval={voronoi}",
+           "--set", "Checkpoint/Every=0", "--set", f"Output/Directory={d}"]
+    if theta is not None:
+        cmd += ["--set", f"Chute/Inclination={theta}"]
+    return cached(args, os.path.join(d, "wall_seconds.txt"),
+                  lambda: run(cmd, ROOT, os.path.join(d, "log.txt"), nice=args.nice))
+
+
 def read_csv(path):
     with open(path) as f:
         r = csv.reader(f)
