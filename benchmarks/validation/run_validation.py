@@ -527,7 +527,7 @@ def main():
     if trend_dpm:
         models = trend_stage.run_models(args, os.path.join(work, "trend_model"), trend_dpm, run_model, law,
                                         b0["h"], phi0, c_fit, c_L_fit)
-        extra += trend_stage.report(out, trend_dpm, models, tmode, b0["h"], phi0)
+        extra += trend_stage.report(out, trend_dpm, models, tmode, b0["h"], phi0, mode["fit_angles"])
     if t_dpm > 1.0:
         with open(os.path.join(work, "total_wall_seconds.txt"), "w") as f:
             f.write(f"{time.time() - t_start:.1f}\n")

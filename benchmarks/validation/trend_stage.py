@@ -180,7 +180,7 @@ def _group(ints, name):
     return [it for it in ints if name in it["sets"]]
 
 
-def report(out, ints, models, tm, h, phi):
+def report(out, ints, models, tm, h, phi, fit_angles):
     """Section 8 of report.md (list of lines), fig_2_4c.png, fig_A1.png and
     trends.csv."""
     L = ["## 8. S = 2.4 intruders: friction, depth and angle (Figs. 2.4c, A.1)", ""]
@@ -284,13 +284,14 @@ def report(out, ints, models, tm, h, phi):
     L.append("")
     L.append("| theta | pair F_b | pair F_L | pair F_c | phi_p | <u_x> (flowing) | d<u_x>/dt | surface z | model F_L fit / diss. | model F_b fit / diss. |")
     L.append("|---|---|---|---|---|---|---|---|---|---|")
-    by_theta = {}
+    by_theta, by_theta_flow = {}, {}
     for th in sorted(set(it["theta"] for it in an)):
         items = [it for it in an if it["theta"] == th]
         p = {k: combine(items, k) for k in ("Fb", "FL", "Fc", "phi_p")}
         by_theta[th] = p
         rf, rd = models[(th, 15.0)]
         fl = items[0]["flow"]
+        by_theta_flow[th] = fl
         L.append(f"| {th:g} | {cell(p['Fb'])} | {cell(p['FL'])} | {cell(p['Fc'])} | {cell(p['phi_p'])} | "
                  f"{fl['u']:.2f} | {fl['drift']:.3f} | {fl['z_top']:.2f} | {rf['FL']:.3f} / {rd['FL']:.3f} | "
                  f"{rf['Fc'] - rf['FL']:.3f} / {rd['Fc'] - rd['FL']:.3f} |")
@@ -304,10 +305,12 @@ def report(out, ints, models, tm, h, phi):
                      + ("consistent with theta-independence (Fig. A.1a)" if abs(s) <= sc else
                         "a theta dependence resolved")
                      + f"; over {span:g} deg it allows changes up to {(abs(s) + sc) * span:.2f} F_gz.")
-    L.append("- At 24 and 26 deg the flow is still accelerating (d<u_x>/dt > 0 above): these are forces in "
-             "the flow state the run reached, not in the steady flow; the model is evaluated on the steady "
-             "Bagnold flow of the fitted law at that angle (fitted at 22 deg only), so its angle trend is "
-             "an extrapolation of the law.")
+    drift = ", ".join(f"{by_theta_flow[t]['drift']:+.3f} at {t:g} deg" for t in sorted(by_theta_flow))
+    L.append(f"- Flow state over the averaged window: d<u_x>/dt = {drift} (0 in steady flow). Where it is "
+             "not 0 these are the forces in the flow state the run reached; the model is evaluated on the "
+             "steady Bagnold flow of the fitted law at that angle (mu(I) fitted on "
+             f"{', '.join(f'{a:g}' for a in fit_angles)} deg"
+             + (", so its angle trend extrapolates the law)." if len(fit_angles) < 3 else ")."))
     L.append("")
     L.append("![Fig. A.1](fig_A1.png)")
     L.append("")
