@@ -70,6 +70,9 @@ FREE_MODES = {
 }
 
 
+EXIT_MARGIN = 0.5  # d_b beyond a bulk limit that ends a free intruder's window
+
+
 def scale_mode(fm, scale):
     fm = dict(fm)
     if scale != 1.0:
@@ -115,14 +118,24 @@ def analyse_dpm(res, fm):
     for k, sp in enumerate(specs):
         sel = ts["intruder"] == k
         tk, zk = t[sel] - t_ins, ts["z"][sel]
-        # The window ends where the intruder reaches the base (within ~one
-        # layer of the rough base, z < r_p + 2) or the dilute surface layer
-        # (z > 0.8 h - r_p, the peers' h = 31): there the base-flow model
-        # does not apply.
+        # The bulk: above ~one layer of the rough base (z >= r_p + 2) and below
+        # the dilute surface layer (z <= 0.8 h - r_p, the peers' h = 31);
+        # outside it the base-flow model does not apply.
+        # The window starts at the first sample inside the bulk after the
+        # skip (an intruder released near the surface layer enters it by
+        # sinking) and ends where it has left the bulk by more than EXIT_MARGIN
+        # (rattling of ~0.1-0.3 d across a limit does not end it).
         r = 0.5 * sp["S"]
-        out_of_bulk = (tk >= fm["skip"]) & ((zk < 2.0 + r) | (zk > 24.8 - r))
-        t_end = tk[out_of_bulk][0] if out_of_bulk.any() else tk[-1] + 1.0
-        w_sel = (tk >= fm["skip"]) & (tk < t_end)
+        lo, hi = 2.0 + r, 24.8 - r
+        after = tk >= fm["skip"]
+        inside = (zk >= lo) & (zk <= hi)
+        if not (after & inside).any():
+            raise RuntimeError(f"free intruder {k} of {res['run']['name']} never is in the bulk "
+                               f"({lo:g} <= z <= {hi:g}) after the first {fm['skip']:g} time units")
+        t_begin = tk[after & inside][0]
+        gone = (tk > t_begin) & ((zk < lo - EXIT_MARGIN) | (zk > hi + EXIT_MARGIN))
+        t_end = tk[gone][0] if gone.any() else tk[-1] + 1.0
+        w_sel = (tk >= t_begin) & (tk < t_end)
         tw, zw = tk[w_sel], zk[w_sel]
         w, wc = rise_velocity(tw, zw, fm["batches"])
         out.append(dict(run=res["run"]["name"], role=res["run"]["roles"][k], S=sp["S"], D=sp["D"], x0=sp["x"],
@@ -184,8 +197,9 @@ def report(out, ints, diss_fit, diss1, nw, cd, theta, h, phi, fm):
     c_d, c_d_ci, inv, inv_ci = cd
     L = ["## 7. Free intruders in the chute: trajectories and the drag coefficient c_d\n"]
     L.append(f"DPM: `granflow scenes/dpm_chute.prm` (22 deg) with free intruders, {fm['steps']} steps per "
-             f"run; the first {fm['skip']:g} time units after insertion are skipped and the window ends where "
-             "the intruder reaches the base (z < r_p + 2) or the surface layer (z > 24.8 - r_p); rise velocity w = "
+             f"run; the window starts at the first sample after the first {fm['skip']:g} time units at which the "
+             "intruder is in the bulk (r_p + 2 <= z <= 24.8 - r_p: above the base's layering, below the surface "
+             f"layer) and ends where it has left the bulk by more than {EXIT_MARGIN:g} d; rise velocity w = "
              f"least-squares slope of z(t), 95 % interval from {fm['batches']} sub-window velocities. "
              f"Model on the Bagnold chute with the fitted mu(I) at the DPM stress-ratio angle "
              f"{theta:.2f} deg (h = {h:.2f}, phi = {phi:.4f}), released at the DPM's position at the "
@@ -275,9 +289,9 @@ def main():
     fitted = run_model(args, work, "dissertation_cd_fit", ints, a.theta, a.h, a.phi, law, "dissertation",
                        cd[0] if np.isfinite(cd[0]) else 1.0)
     nw = run_model(args, work, "northwestern", ints, a.theta, a.h, a.phi, law, "northwestern")
-    L = [f"# Free intruders, long runs ({a.steps} steps)\n",
-         f"Written by `benchmarks/validation/free_stage.py --steps {a.steps} --theta {a.theta} --h {a.h} "
-         f"--phi {a.phi} --I0 {a.I0}` on the base flow of the medium report's section 1.\n"]
+    L = [f"# Free intruders, long runs ({a.steps} steps: {', '.join(names)})\n",
+         f"Written by `benchmarks/validation/free_stage.py --steps {a.steps} --runs {a.runs} --theta {a.theta} "
+         f"--h {a.h} --phi {a.phi} --I0 {a.I0}` on the base flow of the medium report's section 1.\n"]
     L += report(out, ints, fitted, unit, nw, cd, a.theta, a.h, a.phi, fm)
     with open(os.path.join(out, "report.md"), "w") as f:
         f.write("\n".join(L) + "\n")
