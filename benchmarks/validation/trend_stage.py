@@ -385,7 +385,12 @@ def _plot(out, fr, de, an, models, pairs, by_theta):
         ax[0].errorbar(ths, [by_theta[t][key][0] for t in ths], yerr=[by_theta[t][key][1] for t in ths],
                        fmt=mk, color=col, capsize=3, label=f"DPM {name} (pair)")
     ax[0].plot(ths, [models[(t, 15.0)][0]["FL"] for t in ths], "--", color="tab:red", label="model F_L, fit")
-    ax[0].plot(ths, [models[(t, 15.0)][1]["FL"] for t in ths], ":", color="tab:red", label="model F_L, diss.")
+    diss = [models[(t, 15.0)][1]["FL"] for t in ths]
+    top = max(2.0, max(by_theta[t][k][0] + by_theta[t][k][1] for t in ths for k in ("FL", "Fb")) + 0.3)
+    off = [f"{v:.1f}" for v in diss if v > top]
+    ax[0].plot(ths, diss, ":", color="tab:red",
+               label="model F_L, diss." + (f" (off scale: {', '.join(off)})" if off else ""))
+    ax[0].set_ylim(top=top)
     ax[0].set_xlabel("theta [deg]")
     ax[0].set_ylabel("force / F_gz")
     ax[0].set_title("(a) S = 2.4, z0 = 15")
