@@ -38,17 +38,27 @@ import numpy as np
 
 from vcommon import ROOT, ci95, fmt, log, read_csv, run, run_dpm_chute
 
+# Heavy intruders (D = 3-5, beyond the dissertation's 1/6-5/3): the net
+# weight (D - phi B) m g is 3-5x that of D = 5/3, so the sink velocity stands
+# out of the velocity noise (~0.03 d per time unit over 100 time units) and
+# c_d is resolved; the check set (other S and D) tests that the drag is
+# linear in the driving force, as the model assumes. Released at z = 24 they
+# enter the bulk (z <= 24.8 - r_p) by sinking.
+_HEAVY = [
+    dict(name="free_heavy_fit", spec="S=2,D=5,M=1,mode=free,x=5,z=24;S=3,D=5,M=1,mode=free,x=15,z=24",
+         roles=["fit", "fit"]),
+    dict(name="free_heavy_check", spec="S=2.4,D=4,M=1,mode=free,x=5,z=24;S=2,D=3,M=1,mode=free,x=15,z=24",
+         roles=["check", "check"])]
+
 FREE_MODES = {
-    # medium: two runs of 200,000 steps (20 time units) each; fit: a heavy
-    # S = 2 (D = 5/3, the SPEC's largest) sinking from z = 20 and a light
-    # S = 2 (D = 1/6, the smallest) rising from z = 6; check: a heavy S = 3
-    # sinking from 22 and the classic S = 3, D = 1 rising from 6.
-    "medium": dict(steps=200000, skip=2.0, batches=6, runs=[
-        dict(name="free_fit", spec="S=2,D=1.6667,M=1,mode=free,x=5,z=20;S=2,D=0.16667,M=1,mode=free,x=15,z=6",
-             roles=["fit", "fit"]),
-        dict(name="free_check", spec="S=3,D=1.6667,M=1,mode=free,x=5,z=22;S=3,D=1,M=1,mode=free,x=15,z=6",
-             roles=["check", "check"])]),
-    "full": dict(steps=1000000, skip=2.0, batches=10, runs=[
+    # medium: the two heavy runs, 200,000 steps (20 time units) each.
+    "medium": dict(steps=200000, skip=2.0, batches=6, runs=_HEAVY),
+    # full: 1,000,000 steps; the heavy runs and near-neutral ones. Fit: S = 2
+    # with D = 5/3 (sinking from z = 20) and D = 1/6 (rising from z = 6),
+    # S = 2.4, D = 1 and S = 1.5, D = 5/3; check: S = 3 with D = 5/3 (from 22)
+    # and D = 1 (the classic large intruder, from 6), S = 2, D = 1 and
+    # S = 2.4, D = 1/2. Standalone: free_stage.py --runs NAME,NAME.
+    "full": dict(steps=1000000, skip=2.0, batches=10, runs=_HEAVY + [
         dict(name="free_fit", spec="S=2,D=1.6667,M=1,mode=free,x=5,z=20;S=2,D=0.16667,M=1,mode=free,x=15,z=6",
              roles=["fit", "fit"]),
         dict(name="free_fit2", spec="S=2.4,D=1,M=1,mode=free,x=5,z=6;S=1.5,D=1.6667,M=1,mode=free,x=15,z=22",
@@ -56,16 +66,6 @@ FREE_MODES = {
         dict(name="free_check", spec="S=3,D=1.6667,M=1,mode=free,x=5,z=22;S=3,D=1,M=1,mode=free,x=15,z=6",
              roles=["check", "check"]),
         dict(name="free_check2", spec="S=2,D=1,M=1,mode=free,x=5,z=6;S=2.4,D=0.5,M=1,mode=free,x=15,z=6",
-             roles=["check", "check"]),
-        # Heavy intruders (D = 3-5, beyond the dissertation's 1/6-5/3): the
-        # net weight (D - phi B) m g is 3-5x that of D = 5/3, so the sink
-        # velocity stands out of the velocity noise (~0.03 per 100 time units)
-        # and c_d is resolved; the check set (other S and D) tests that the
-        # drag is linear in the driving force, as the model assumes.
-        # Standalone: free_stage.py --runs free_heavy_fit,free_heavy_check.
-        dict(name="free_heavy_fit", spec="S=2,D=5,M=1,mode=free,x=5,z=24;S=3,D=5,M=1,mode=free,x=15,z=24",
-             roles=["fit", "fit"]),
-        dict(name="free_heavy_check", spec="S=2.4,D=4,M=1,mode=free,x=5,z=24;S=2,D=3,M=1,mode=free,x=15,z=24",
              roles=["check", "check"])]),
 }
 
@@ -129,16 +129,23 @@ def analyse_dpm(res, fm):
         lo, hi = 2.0 + r, 24.8 - r
         after = tk >= fm["skip"]
         inside = (zk >= lo) & (zk <= hi)
-        if not (after & inside).any():
-            raise RuntimeError(f"free intruder {k} of {res['run']['name']} never is in the bulk "
-                               f"({lo:g} <= z <= {hi:g}) after the first {fm['skip']:g} time units")
-        t_begin = tk[after & inside][0]
-        gone = (tk > t_begin) & ((zk < lo - EXIT_MARGIN) | (zk > hi + EXIT_MARGIN))
-        t_end = tk[gone][0] if gone.any() else tk[-1] + 1.0
-        w_sel = (tk >= t_begin) & (tk < t_end)
+        in_bulk = bool((after & inside).any())
+        if not in_bulk:
+            # Only in runs too short to reach the bulk (smoke tests): the
+            # whole trajectory after the skip, left out of the c_d fit.
+            log(f"  free intruder {k} of {res['run']['name']} is never in the bulk ({lo:g} <= z <= {hi:g}) "
+                f"after the first {fm['skip']:g} time units: not used for c_d")
+        if in_bulk:
+            t_begin = tk[after & inside][0]
+            gone = (tk > t_begin) & ((zk < lo - EXIT_MARGIN) | (zk > hi + EXIT_MARGIN))
+            t_end = tk[gone][0] if gone.any() else tk[-1] + 1.0
+            w_sel = (tk >= t_begin) & (tk < t_end)
+        else:
+            w_sel = after
         tw, zw = tk[w_sel], zk[w_sel]
         w, wc = rise_velocity(tw, zw, fm["batches"])
-        out.append(dict(run=res["run"]["name"], role=res["run"]["roles"][k], S=sp["S"], D=sp["D"], x0=sp["x"],
+        out.append(dict(run=res["run"]["name"], role=res["run"]["roles"][k] if in_bulk else "outside bulk",
+                        S=sp["S"], D=sp["D"], x0=sp["x"],
                         z_insert=sp["z"], t=tk, z=zk, t0=float(tw[0]), z0=float(np.mean(zw[:50])),
                         T=float(tw[-1] - tw[0]), w=(w, wc), lag=ci95(ts["lag_x"][sel][w_sel][::100]),
                         wall=res["wall"]))
@@ -185,6 +192,8 @@ def fit_cd(ints, unit):
         wt = 1.0 / max(s, 1e-6) ** 2
         num += wt * w * r["w"]
         den += wt * r["w"] ** 2
+    if den == 0.0:
+        return float("nan"), float("nan"), float("nan"), float("nan")
     inv = num / den
     inv_ci = 1.0 / math.sqrt(den)  # in the units of the half-widths used as weights
     if inv <= 0:
