@@ -759,8 +759,8 @@ def write_report(out, name, mode, bases, law, cont, dpm_int, c_fit, c_fit_ci, c_
              "depth = DPM h, phi = DPM bulk phi), tethered at the same z0 with k_s = 20.\n")
     L.append(f"Calibrated on the FIT intruders: buoyancy exponent c = {c_fit:.3f} ± {c_fit_ci:.3f} "
              f"(dissertation -1.2), lift coefficient c_L = c_Lx = c_Lz = {c_L_fit:.3f} ± {c_L_fit_ci:.3f} "
-             "(viscosity-gradient lift, SPEC 5). c_d cannot be calibrated from tethered runs (needs "
-             "free intruders: not done yet).\n")
+             "(viscosity-gradient lift, SPEC 5). c_d cannot be calibrated from tethered runs at rest in z: "
+             "the free intruders of section 7 calibrate it.\n")
     L.append(f"Model columns: **fit** = fitted c and c_L on the fitted-law continuum at the true angle "
              f"({th0:g} deg); **diss.** = the dissertation's c = -1.2 and Saffman-fit lift (Eq. 2.10, "
              f"a = 0.24, b = 130) on the same base flow; **diss., stress angle** = the same on the "
