@@ -44,6 +44,7 @@ from scipy import optimize, stats
 import free_stage
 import plate_stage
 import trend_stage
+import vcommon
 from vcommon import (DEFAULT_LAW, HERE, RHO_P, ROOT, cached, ci95, fmt, log,
                      mu_law, read_csv, read_summary, run, run_dpm_chute, smooth_slope, tofloat, widened)
 
@@ -525,10 +526,16 @@ def main():
                             f"{it['w'][1]:.3g}", f"{r1['w']:.5g}", f"{rf['w']:.5g}", f"{rn['w']:.5g}",
                             f"{cd[0]:.4g}", f"{cd[1]:.3g}"])
     if trend_dpm:
+        def base_of(theta):
+            b = bases.get(theta, b0)  # the angle's own DPM base flow where it was run (--angles)
+            return b["h"], b["bulk_ci"]["phi"][0]
+
         models = trend_stage.run_models(args, os.path.join(work, "trend_model"), trend_dpm, run_model, law,
-                                        b0["h"], phi0, c_fit, c_L_fit)
-        extra += trend_stage.report(out, trend_dpm, models, tmode, b0["h"], phi0, mode["fit_angles"])
-    if t_dpm > 1.0:
+                                        base_of, c_fit, c_L_fit)
+        note = ("depth h and phi of the DPM base flow at that angle" if len(bases) > 1 else
+                f"depth h = {b0['h']:.2f} and phi = {phi0:.4f} of the 22-degree DPM base flow")
+        extra += trend_stage.report(out, trend_dpm, models, tmode, note, mode["fit_angles"])
+    if vcommon.RUNS_DONE[0] > 0:
         with open(os.path.join(work, "total_wall_seconds.txt"), "w") as f:
             f.write(f"{time.time() - t_start:.1f}\n")
     if extra:
@@ -657,8 +664,8 @@ def write_report(out, name, mode, bases, law, cont, dpm_int, c_fit, c_fit_ci, c_
     L.append(f"Written by `benchmarks/validation/run_validation.py --{name}{scale}` on "
              f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}; "
              + (f"total wall time {t_total:.0f} s (DPM stages {t_dpm:.0f} s, run in parallel on 2 cores). "
-                if t_dpm > 1.0 else
-                f"DPM runs reused from an earlier invocation (--reuse; their wall times below are the "
+                if vcommon.RUNS_DONE[0] > 0 else
+                f"DPM runs reused from earlier invocations (--reuse; their wall times below are the "
                 f"original runs'{original_wall(out, name)}), analysis {t_total:.0f} s. ")
              + "Chute units d_b = 1, "
              "rho_p = 6/pi, g = 1. Every DPM number carries its 95 % confidence interval "
@@ -840,7 +847,8 @@ def write_report(out, name, mode, bases, law, cont, dpm_int, c_fit, c_fit_ci, c_
     L.append("| stage | what | wall |")
     L.append("|---|---|---|")
     for th, b in sorted(bases.items()):
-        L.append(f"| DPM base flow | {th:g} deg, {b['steps']} steps, 6000 particles + CG | {b['wall']:.0f} s |")
+        spin = f" after {mode['spinup']} of spin-up" if mode["spinup"] > 0 and abs(th - 22.0) > 1e-9 else ""
+        L.append(f"| DPM base flow | {th:g} deg, {b['steps']} steps{spin}, 6000 particles + CG | {b['wall']:.0f} s |")
     seen = set()
     for it in dpm_int:
         if it["run"] not in seen:
@@ -874,12 +882,12 @@ def write_report(out, name, mode, bases, law, cont, dpm_int, c_fit, c_fit_ci, c_
 
 
 def original_wall(out, name):
-    """The end-to-end wall time of the invocation that ran the DPM (stamp
-    written by main), for a report rebuilt with --reuse."""
+    """The end-to-end wall time of the invocation that last ran DPM runs
+    (stamp written by main), for a report rebuilt with --reuse."""
     p = os.path.join(out, f"runs_{name}", "total_wall_seconds.txt")
     if os.path.exists(p):
         with open(p) as f:
-            return f"; that invocation took {float(f.read()):.0f} s end to end"
+            return f"; the last invocation that ran any took {float(f.read()):.0f} s end to end"
     return ""
 
 

@@ -159,11 +159,13 @@ def weighted_slope(x, y, c):
     return float(np.sum(w * (x - xm) * y) / sxx), float(1.0 / math.sqrt(sxx))
 
 
-def run_models(args, work, ints, run_model, law, h, phi, c_fit, c_L_fit):
+def run_models(args, work, ints, run_model, law, base_of, c_fit, c_L_fit):
     """The force model at each (theta, z0) of the trend intruders, with the
-    fitted and the dissertation's coefficients: {(theta, z0): (fit, diss)}."""
+    fitted and the dissertation's coefficients: {(theta, z0): (fit, diss)}.
+    base_of(theta) gives the DPM base flow's (h, phi) for that angle."""
     out = {}
     for theta in sorted(set(it["theta"] for it in ints)):
+        h, phi = base_of(theta)
         pts = sorted(set(it["z0"] for it in ints if it["theta"] == theta))
         specs = [dict(S=2.4, z0=z) for z in pts]
         tag = f"trend_model_{theta:g}"
@@ -180,7 +182,7 @@ def _group(ints, name):
     return [it for it in ints if name in it["sets"]]
 
 
-def report(out, ints, models, tm, h, phi, fit_angles):
+def report(out, ints, models, tm, base_note, fit_angles):
     """Section 8 of report.md (list of lines), fig_2_4c.png, fig_A1.png and
     trends.csv."""
     L = ["## 8. S = 2.4 intruders: friction, depth and angle (Figs. 2.4c, A.1)", ""]
@@ -191,8 +193,8 @@ def report(out, ints, models, tm, h, phi, fit_angles):
              "consecutive blocks of the intruder's time series (the forces stay correlated for "
              "several time units), phi_p and F_b from the Voronoi batch means widened by their "
              "lag-1 correlation, F_L = F_c - F_b; a pair = the mean of its two replicas. Model: Bagnold chute with the "
-             f"section-1 fitted mu(I) at each run's angle, depth h = {h:.2f} and phi = {phi:.4f} of the "
-             "22-degree DPM base flow; 'fit' = c and c_L of section 2, 'diss.' = c = -1.2 and the "
+             f"section-1 fitted mu(I) at each run's angle, {base_note}; 'fit' = c and c_L of section 2, "
+             "'diss.' = c = -1.2 and the "
              "Saffman-fit lift. The model has no intruder-bulk friction.")
     L.append("")
 

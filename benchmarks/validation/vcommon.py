@@ -101,12 +101,17 @@ def tofloat(v):
         return float("nan")
 
 
+RUNS_DONE = [0]  # runs cached() actually ran in this invocation
+
+
 def cached(args, stamp, fn):
     """--reuse: a finished run (its stamp file holds the wall time) is not rerun."""
     if args.reuse and os.path.exists(stamp):
         with open(stamp) as f:
             return float(f.read())
     wall = fn()
+    with LOCK:
+        RUNS_DONE[0] += 1
     with open(stamp, "w") as f:
         f.write(f"{wall}\n")
     return wall
