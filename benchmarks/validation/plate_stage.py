@@ -454,30 +454,27 @@ def _model_section(ints, models, plate_law):
          f"I0 = {plate_law['I0']:.4f}; the DPM's H, P0, V, g and bulk phi), the same S, z0 and k_s, "
          f"Voronoi buoyancy c = -1.2, the viscosity-gradient lift with the chute-fitted c_L = {c_L:.3g} "
          "(section 2): the whole chain that a user of the hybrid solver would run, fields and forces "
-         "predicted, nothing taken from this DPM run but its macroscopic settings. "
+         "predicted; from the DPM only the plate law (fitted on the vertical base-flow run), phi and "
+         "the cell's settings. "
          "'model/DPM' columns are ratios; the DPM F_L,z carries its 95 % interval.\n",
          "| configuration | S | gdot DPM / model | eta DPM / model | deta/dz DPM / model | F_L,z DPM | "
          "F_L,z model | model/DPM | = fields (gdot deta/dz, model/DPM) | x c_L (chute c_L / c_Lz DPM) |",
          "|---|---|---|---|---|---|---|---|---|---|"]
-    ratios = {}
     for r in sorted(ints, key=lambda r: (r["name"], r["S"])):
         m = models.get((r["name"], r["S"]))
         if m is None:
             continue
         ratio = m["FL"] / r["FL"][0] if r["FL"][0] != 0 else float("nan")
-        ratios.setdefault(r["name"], []).append(ratio)
         L.append(f"| {CONFIGS[r['name']]['label']} | {r['S']:g} | {r['gdot']:.3f} / {abs(m['gdot']):.3f} | "
                  f"{r['eta']:.1f} / {m['eta']:.1f} | {r['deta']:.2f} / {m['deta']:.2f} | {fmt(*r['FL'], 3)} | "
                  f"{m['FL']:.3g} | {ratio:.2f} | {abs(m['gdot'] * m['deta'] / (r['gdot'] * r['deta'])):.2f} | "
                  f"{c_L / r['cLz'][0]:.2f} (c_Lz = {fmt(*r['cLz'], 3)}) |")
     L.append("")
-    L.append("")
     rows = [(r, models[(r["name"], r["S"])]) for r in ints if (r["name"], r["S"]) in models]
     same_sign = sum(1 for r, m in rows if m["FL"] * r["FL"][0] > 0)
     within = sum(1 for r, m in rows if abs(m["FL"] - r["FL"][0]) <= r["FL"][1])
     allr = [m["FL"] / r["FL"][0] for r, m in rows if r["FL"][0] != 0]
-    L.append(f"- Direction: the model's lift has the DPM's sign for {same_sign} of {len(rows)} intruders "
-             "(towards low viscosity in both gravity directions).")
+    L.append(f"- Direction: the model's lift has the DPM's sign for {same_sign} of {len(rows)} intruders.")
     if allr:
         L.append(f"- Size with the chute's c_L: model/DPM = {min(allr):.2f} ... {max(allr):.2f}; the model is "
                  f"within the DPM's 95 % interval for {within} of {len(rows)}. The chute-calibrated c_L "

@@ -35,8 +35,9 @@ Trend tests (the dissertation's statements, SPEC 7):
     of the change it still allows over the depth range;
   - angle: the same for dF_L/dtheta and dF_b/dtheta over 22-26 deg.
 Model: the dissertation decomposition on the Bagnold chute with the mu(I)
-fitted in section 1 (depth = the 22-degree DPM h, phi = its bulk phi) at
-each run's angle and z0, with the coefficients fitted in section 2 (c, c_L)
+fitted in section 1 (depth h and phi of the DPM base flow at the run's
+angle where it was run, --angles, else of the 22-degree one) at each run's
+angle and z0, with the coefficients fitted in section 2 (c, c_L)
 and with the dissertation's (c = -1.2, Saffman-fit lift). The model has no
 intruder-bulk friction, so it predicts the same force for both mu_bp.
 """
