@@ -36,7 +36,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from vcommon import ROOT, ci95, fmt, log, read_csv, run, run_dpm_chute
+from vcommon import ROOT, ci95, fmt, log, read_csv, run_dpm_chute, run_scene
 
 # Heavy intruders (D = 3-5, beyond the dissertation's 1/6-5/3): the net
 # weight (D - phi B) m g is 3-5x that of D = 5/3, so the sink velocity stands
@@ -154,7 +154,6 @@ def analyse_dpm(res, fm):
 
 def run_model(args, work, tag, ints, theta, h, phi, law, model, c_d=1.0):
     d = os.path.join(work, tag)
-    os.makedirs(d, exist_ok=True)
     spec = "; ".join(f"S={it['S']:g}, D={it['D']:g}, x={it['x0']:g}, z={it['z0']:.4f}, mode=free" for it in ints)
     T = max(it["T"] for it in ints)
     sets = [f"Chute/Inclination={theta}", f"Chute/Depth={h}", "Chute/Inertial number=0",
@@ -165,11 +164,8 @@ def run_model(args, work, tag, ints, theta, h, phi, law, model, c_d=1.0):
             "Force model/Dissertation/Lift=viscosity_gradient",
             "Force model/Dissertation/c_Lx=saffman_fit", "Force model/Dissertation/c_Lz=saffman_fit",
             f"Force model/Dissertation/c_d={c_d}", f"Integrator/End time={T:.4f}",
-            "Integrator/Output interval=0.1", "Output/Paths=false", f"Output/Directory={d}"]
-    cmd = [os.path.join(args.build, "granflow"), os.path.join(ROOT, "scenes", "chute_intruders.prm")]
-    for s in sets:
-        cmd += ["--set", s]
-    wall = run(cmd, ROOT, os.path.join(d, "log.txt"))
+            "Integrator/Output interval=0.1", "Output/Paths=false"]
+    wall = run_scene(args, "chute_intruders", sets, d)
     c = read_csv(os.path.join(d, "intruders.csv"))
     rows = []
     for k, it in enumerate(ints):

@@ -49,7 +49,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from scipy import optimize, stats
 
-from vcommon import RHO_P, ROOT, cached, ci95, fmt, log, mu_law, read_csv, run
+from vcommon import RHO_P, ROOT, cached, ci95, fmt, log, mu_law, read_csv, run, run_scene
 
 PLATE_MODES = {
     # medium: 60k settling + 100k shear spin-up + 6 x 50k sampled (30 time
@@ -326,7 +326,6 @@ def run_model(args, work, bases, ints, plate_law, c_L):
             continue
         pm = b["pm"]
         d = os.path.join(work, f"plate_model_{name}")
-        os.makedirs(d, exist_ok=True)
         phi = float(np.nanmean(b["prof"]["phi"][0][b["bulk"]]))
         spec = "; ".join(f"S={S:g}, D=1, z={cfg['z0']:g}, mode=tethered, k={pm['k']:g}" for S in Ss)
         gravity = (["Plane shear/Gravity direction=vertical", "Plane shear/Gravity=1"] if cfg["angle"] == 0.0
@@ -340,11 +339,8 @@ def run_model(args, work, bases, ints, plate_law, c_L):
                           "Force model/Dissertation/Voronoi exponent=-1.2",
                           "Force model/Dissertation/Lift=viscosity_gradient",
                           f"Force model/Dissertation/c_Lx={c_L}", f"Force model/Dissertation/c_Lz={c_L}",
-                          "Integrator/End time=50", "Output/Paths=false", f"Output/Directory={d}"]
-        cmd = [os.path.join(args.build, "granflow"), os.path.join(ROOT, "scenes", "plane_shear_intruders.prm")]
-        for st in sets:
-            cmd += ["--set", st]
-        wall = run(cmd, ROOT, os.path.join(d, "log.txt"))
+                          "Integrator/End time=50", "Output/Paths=false"]
+        wall = run_scene(args, "plane_shear_intruders", sets, d)
         tr = read_csv(os.path.join(d, "intruders.csv"))
         for k, S in enumerate(Ss):
             sel = np.where(tr["id"] == k)[0]

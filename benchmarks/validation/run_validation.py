@@ -46,7 +46,8 @@ import plate_stage
 import trend_stage
 import vcommon
 from vcommon import (DEFAULT_LAW, HERE, RHO_P, ROOT, cached, ci95, fmt, log,
-                     mu_law, read_csv, read_summary, run, run_dpm_chute, smooth_slope, tofloat, widened)
+                     mu_law, read_csv, read_summary, run, run_dpm_chute, run_scene, smooth_slope, tofloat,
+                     widened)
 
 MODES = {
     # quick: one angle, 6 x 8000 steps (4.8 time units) of CG; two S = 2
@@ -233,15 +234,10 @@ def fit_law(points, n_angles):
 # ------------------------------------------------------------------ stage 3
 def run_continuum_chute(args, work, theta, h, phi, law, tag):
     d = os.path.join(work, tag)
-    os.makedirs(d, exist_ok=True)
     sets = [f"Geometry/Inclination={theta}", f"Geometry/Depth={h}",
             f"Material/Solid fraction={phi}", f"Rheology/mu_I/mu_s={law['mu_s']}",
-            f"Rheology/mu_I/dmu={law['dmu']}", f"Rheology/mu_I/I0={law['I0']}",
-            f"Output/Directory={d}"]
-    cmd = [os.path.join(args.build, "granflow"), os.path.join(ROOT, "scenes", "chute.prm")]
-    for s in sets:
-        cmd += ["--set", s]
-    wall = run(cmd, ROOT, os.path.join(d, "log.txt"))
+            f"Rheology/mu_I/dmu={law['dmu']}", f"Rheology/mu_I/I0={law['I0']}"]
+    wall = run_scene(args, "chute", sets, d)
     return dict(prof=read_csv(os.path.join(d, "profile.csv")), wall=wall, theta=theta, law=law)
 
 
@@ -284,7 +280,6 @@ def run_dpm_intruders(args, mode, r, work):
 # ------------------------------------------------------------------ stage 4
 def run_model(args, work, tag, intruders, theta, h, phi, law, c_exp, c_L):
     d = os.path.join(work, tag)
-    os.makedirs(d, exist_ok=True)
     spec = "; ".join(f"S={it['S']:g}, D=1, z={it['z0']:g}, mode=tethered, k=20" for it in intruders)
     sets = [f"Chute/Inclination={theta}", f"Chute/Depth={h}", "Chute/Inertial number=0",
             f"Material/Solids fraction={phi}", f"Material/mu_s={law['mu_s']}",
@@ -294,11 +289,8 @@ def run_model(args, work, tag, intruders, theta, h, phi, law, c_exp, c_L):
             f"Force model/Dissertation/Voronoi exponent={c_exp}",
             "Force model/Dissertation/Lift=viscosity_gradient",
             f"Force model/Dissertation/c_Lx={c_L}", f"Force model/Dissertation/c_Lz={c_L}",
-            "Integrator/End time=50", "Output/Paths=false", f"Output/Directory={d}"]
-    cmd = [os.path.join(args.build, "granflow"), os.path.join(ROOT, "scenes", "chute_intruders.prm")]
-    for s in sets:
-        cmd += ["--set", s]
-    wall = run(cmd, ROOT, os.path.join(d, "log.txt"))
+            "Integrator/End time=50", "Output/Paths=false"]
+    wall = run_scene(args, "chute_intruders", sets, d)
     s = read_csv(os.path.join(d, "intruders_summary.csv"))
     rows = []
     for k in range(len(s["id"])):

@@ -41,6 +41,16 @@ def run(cmd, cwd, logfile, nice=False):
     return wall
 
 
+def run_scene(args, scene, sets, d):
+    """`granflow scenes/SCENE.prm --set ...` with its output in d (created);
+    returns the wall seconds (the log is d/log.txt)."""
+    os.makedirs(d, exist_ok=True)
+    cmd = [os.path.join(args.build, "granflow"), os.path.join(ROOT, "scenes", scene + ".prm")]
+    for st in sets + [f"Output/Directory={d}"]:
+        cmd += ["--set", st]
+    return run(cmd, ROOT, os.path.join(d, "log.txt"))
+
+
 def run_dpm_chute(args, d, spec, steps, start, voronoi, theta=None):
     """One `granflow scenes/dpm_chute.prm` run from the peers' state into d
     (intruders `spec`, averaged from step `start`, Voronoi every `voronoi`
