@@ -826,7 +826,7 @@ def write_report(out, name, mode, bases, law, cont, dpm_int, c_fit, c_fit_ci, c_
              "long runs: an interval that contains 0, or two replicas that disagree beyond their "
              "intervals, say nothing. The model's lag ('lag diss.', the x-balance of the model's "
              "forces against the Stokes-like drag with c_d = 1; the free intruders of section 7 "
-             "measure c_d ~ 2.5, which scales it down but keeps its sign) is positive "
+             "calibrate c_d, which scales it but keeps its sign) is positive "
              "(forward) for S > 1, opposite in sign to chapter 2's DPM lag and to Eq. 2.2; Eq. 2.2 "
              "itself is far below these runs' resolution. The Saffman-fit lift scales with I, so on "
              "the true-angle base flow of a law fitted to an accelerating run (where I exceeds the "
