@@ -138,6 +138,7 @@ def analyse(res, tm):
         out.append(dict(run=r["name"], sets=r["sets"], theta=r["theta"], S=float(m["S"][j0]),
                         M=float(m["M"][j0]), z0=float(m["z0"][j0]), intruder=i,
                         z=blk["z"][:2], phi_p=(q["phi_p"][0], widened(q["phi_p"][1], q["phi_p"][2])),
+                        phi_bulk=q["phi_bulk"][0],
                         Fc=Fc, FL=(Fc[0] - Fb[0], math.hypot(Fc[1], Fb[1])), Fb=Fb,
                         Fnz=ratio("F_nz"), Ftz=ratio("F_tz"), lag=blk["lag_x"][:2],
                         r1=blk["F_cz"][2], flow=flow, wall=res["wall"], spinup=res["spinup"]))
@@ -316,6 +317,17 @@ def report(out, ints, models, tm, base_note, fit_angles):
              + (", so its angle trend extrapolates the law)." if len(fit_angles) < 3 else ")."))
     L.append("")
     L.append("![Fig. A.1](fig_A1.png)")
+    L.append("")
+    # Fig. 2.4a: phi_p of one S collapses across friction, depth and angle
+    # onto Eq. 2.6 (c = -1.2, phi the bulk Voronoi fraction at the intruder).
+    dev = [(it["phi_p"][0] - ((it["phi_bulk"] - 1.0) * it["S"] ** -1.2 + 1.0), it["phi_p"][1]) for it in ints]
+    L.append("### phi_p across all conditions (Fig. 2.4a)")
+    L.append("")
+    L.append(f"- phi_p of the {len(ints)} S = 2.4 intruders (mu_bp 0 and 0.5, z0 = 5-25, 22-26 deg): "
+             f"{min(it['phi_p'][0] for it in ints):.4f} ... {max(it['phi_p'][0] for it in ints):.4f}; "
+             "minus Eq. 2.6 with c = -1.2 at each intruder's bulk phi: "
+             f"{min(d for d, _ in dev):+.4f} ... {max(d for d, _ in dev):+.4f}, "
+             f"{sum(abs(d) <= c for d, c in dev)} of {len(dev)} within their intervals.")
     L.append("")
     # The replicas of a pair are independent runs of one condition: their
     # difference against the combined interval tests the intervals.
