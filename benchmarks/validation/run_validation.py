@@ -365,7 +365,10 @@ def main():
         sys.exit(f"run_validation: --stages: give chute plus any of plate, free, trends (got {args.stages})")
     pmode = plate_stage.scale_mode(plate_stage.PLATE_MODES["full" if name == "full" else "medium"], args.scale)
     fmode = free_stage.scale_mode(free_stage.FREE_MODES["full" if name == "full" else "medium"], args.scale)
-    tmode = trend_stage.scale_mode(trend_stage.TREND_MODES["full" if name == "full" else "medium"], args.scale)
+    tmode = dict(trend_stage.TREND_MODES["full" if name == "full" else "medium"])
+    if args.angles and name != "full":
+        tmode["runs"] = trend_stage.STEADY_RUNS + tmode["runs"]
+    tmode = trend_stage.scale_mode(tmode, args.scale)
     t_start = time.time()
     log(f"validation ({name}): DPM base flow at {mode['angles']} deg, "
         f"{len(mode['intruder_runs'])} DPM intruder run(s), stages {sorted(stages)}, {args.jobs} in parallel")

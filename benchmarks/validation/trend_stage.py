@@ -68,13 +68,24 @@ _RUNS = [
     dict(name="S2p4_theta26_pair_z15", theta=26.0, spec=_pair(15, 15), sets=["angle"]),
 ]
 
+# The 24- and 26-degree pairs again after a spin-up of 2.7 M steps (270
+# time units, ~3 relaxation times of the flowing <u_x>, measured tau ~ 90 on
+# the runs above): Fig. A.1a in a (nearly) steady flow. Part of --full, and
+# of --medium with --angles.
+STEADY_RUNS = [
+    dict(name="S2p4_theta24_steady_pair_z15", theta=24.0, spec=_pair(15, 15), sets=["angle_steady"],
+         spinup=2700000),
+    dict(name="S2p4_theta26_steady_pair_z15", theta=26.0, spec=_pair(15, 15), sets=["angle_steady"],
+         spinup=2700000),
+]
+
 TREND_MODES = {
     # medium: 400,000 steps (40 time units) per run, averaged from step
     # 60,000 (cavity closing + tether transient, as the chute stage), after a
     # 100,000-step spin-up at 24 and 26 deg.
     "medium": dict(steps=400000, start=60000, spinup=100000, voronoi=250, runs=_RUNS),
     # full: 2,000,000 steps (the chute stage's full length), spin-up 200,000.
-    "full": dict(steps=2000000, start=60000, spinup=200000, voronoi=1000, runs=_RUNS),
+    "full": dict(steps=2000000, start=60000, spinup=200000, voronoi=1000, runs=STEADY_RUNS + _RUNS),
 }
 DEPTH_MIN = 8.0  # Fig. A.1b: below z_p ~ 8 the base's layering raises both forces
 
@@ -84,12 +95,15 @@ def scale_mode(tm, scale):
     if scale != 1.0:
         for k in ("steps", "start", "spinup"):
             tm[k] = max(int(tm[k] * scale), 0)
+        tm["runs"] = [dict(r, spinup=int(r["spinup"] * scale)) if "spinup" in r else r for r in tm["runs"]]
         tm["steps"] = max(tm["steps"], tm["start"] + 1000)
         tm["voronoi"] = max(1, min(tm["voronoi"], tm["steps"] // 10))
     return tm
 
 
 def _spinup(tm, r):
+    if "spinup" in r:
+        return r["spinup"]
     return tm["spinup"] if abs(r["theta"] - 22.0) > 1e-9 else 0
 
 
@@ -283,39 +297,51 @@ def report(out, ints, models, tm, base_note, fit_angles):
     L.append("")
 
     # Fig. A.1a
+    def angle_table(items_all, title):
+        L.append(title)
+        L.append("")
+        L.append("| theta | pair F_b | pair F_L | pair F_c | phi_p | <u_x> (flowing) | d<u_x>/dt | surface z | "
+                 "model F_L fit / diss. | model F_b fit / diss. |")
+        L.append("|---|---|---|---|---|---|---|---|---|---|")
+        by_th, flow = {}, {}
+        for th in sorted(set(it["theta"] for it in items_all)):
+            items = [it for it in items_all if it["theta"] == th]
+            p = {k: combine(items, k) for k in ("Fb", "FL", "Fc", "phi_p")}
+            by_th[th] = p
+            rf, rd = models[(th, 15.0)]
+            fl = items[0]["flow"]
+            flow[th] = fl
+            L.append(f"| {th:g} | {cell(p['Fb'])} | {cell(p['FL'])} | {cell(p['Fc'])} | {cell(p['phi_p'])} | "
+                     f"{fl['u']:.2f} | {fl['drift']:.3f} | {fl['z_top']:.2f} | {rf['FL']:.3f} / {rd['FL']:.3f} | "
+                     f"{rf['Fc'] - rf['FL']:.3f} / {rd['Fc'] - rd['FL']:.3f} |")
+        L.append("")
+        if len(by_th) >= 2:
+            ths = sorted(by_th)
+            for key, name in (("FL", "F_L"), ("Fb", "F_b")):
+                sl, sc = weighted_slope(ths, [by_th[t][key][0] for t in ths], [by_th[t][key][1] for t in ths])
+                span = ths[-1] - ths[0]
+                L.append(f"- d{name}/dtheta over {ths[0]:g}-{ths[-1]:g} deg: {sl:.4f} ± {sc:.4f} per degree, "
+                         + ("consistent with theta-independence (Fig. A.1a)" if abs(sl) <= sc else
+                            "a theta dependence resolved")
+                         + f"; over {span:g} deg it allows changes up to {(abs(sl) + sc) * span:.2f} F_gz.")
+        drift = ", ".join(f"{flow[t]['drift']:+.3f} at {t:g} deg" for t in sorted(flow))
+        L.append(f"- Flow state over the averaged window: d<u_x>/dt = {drift} (0 in steady flow). Where it is "
+                 "not 0 these are the forces in the flow state the run reached; the model is evaluated on the "
+                 "steady Bagnold flow of the fitted law at that angle (mu(I) fitted on "
+                 f"{', '.join(f'{a:g}' for a in fit_angles)} deg"
+                 + (", so its angle trend extrapolates the law)." if len(fit_angles) < 3 else ")."))
+        L.append("")
+        return by_th
+
     an = sorted(_group(ints, "angle"), key=lambda it: it["theta"])
-    L.append("### Inclination (Fig. A.1a, z0 = 15, mu_bp = 0.5)")
-    L.append("")
-    L.append("| theta | pair F_b | pair F_L | pair F_c | phi_p | <u_x> (flowing) | d<u_x>/dt | surface z | model F_L fit / diss. | model F_b fit / diss. |")
-    L.append("|---|---|---|---|---|---|---|---|---|---|")
-    by_theta, by_theta_flow = {}, {}
-    for th in sorted(set(it["theta"] for it in an)):
-        items = [it for it in an if it["theta"] == th]
-        p = {k: combine(items, k) for k in ("Fb", "FL", "Fc", "phi_p")}
-        by_theta[th] = p
-        rf, rd = models[(th, 15.0)]
-        fl = items[0]["flow"]
-        by_theta_flow[th] = fl
-        L.append(f"| {th:g} | {cell(p['Fb'])} | {cell(p['FL'])} | {cell(p['Fc'])} | {cell(p['phi_p'])} | "
-                 f"{fl['u']:.2f} | {fl['drift']:.3f} | {fl['z_top']:.2f} | {rf['FL']:.3f} / {rd['FL']:.3f} | "
-                 f"{rf['Fc'] - rf['FL']:.3f} / {rd['Fc'] - rd['FL']:.3f} |")
-    L.append("")
-    if len(by_theta) >= 2:
-        ths = sorted(by_theta)
-        for key, name in (("FL", "F_L"), ("Fb", "F_b")):
-            s, sc = weighted_slope(ths, [by_theta[t][key][0] for t in ths], [by_theta[t][key][1] for t in ths])
-            span = ths[-1] - ths[0]
-            L.append(f"- d{name}/dtheta over {ths[0]:g}-{ths[-1]:g} deg: {s:.4f} ± {sc:.4f} per degree, "
-                     + ("consistent with theta-independence (Fig. A.1a)" if abs(s) <= sc else
-                        "a theta dependence resolved")
-                     + f"; over {span:g} deg it allows changes up to {(abs(s) + sc) * span:.2f} F_gz.")
-    drift = ", ".join(f"{by_theta_flow[t]['drift']:+.3f} at {t:g} deg" for t in sorted(by_theta_flow))
-    L.append(f"- Flow state over the averaged window: d<u_x>/dt = {drift} (0 in steady flow). Where it is "
-             "not 0 these are the forces in the flow state the run reached; the model is evaluated on the "
-             "steady Bagnold flow of the fitted law at that angle (mu(I) fitted on "
-             f"{', '.join(f'{a:g}' for a in fit_angles)} deg"
-             + (", so its angle trend extrapolates the law)." if len(fit_angles) < 3 else ")."))
-    L.append("")
+    by_theta = angle_table(an, "### Inclination (Fig. A.1a, z0 = 15, mu_bp = 0.5)")
+    steady = _group(ints, "angle_steady")
+    by_theta_steady = {}
+    if steady:
+        spin = max(it["spinup"] for it in steady)
+        by_theta_steady = angle_table(
+            steady + [it for it in an if it["theta"] == 22.0],
+            f"### Inclination after a {spin}-step spin-up ({spin / 1e4:g} time units; 22 deg: the pair above)")
     L.append("![Fig. A.1](fig_A1.png)")
     L.append("")
     # Fig. 2.4a: phi_p of one S collapses across friction, depth and angle
@@ -353,7 +379,7 @@ def report(out, ints, models, tm, base_note, fit_angles):
     L.append("")
 
     _write_csv(out, ints, models)
-    _plot(out, fr, de, an, models, pairs, by_theta)
+    _plot(out, fr, de, an, models, pairs, by_theta, by_theta_steady)
     return L
 
 
@@ -372,7 +398,7 @@ def _write_csv(out, ints, models):
             w.writerow(row)
 
 
-def _plot(out, fr, de, an, models, pairs, by_theta):
+def _plot(out, fr, de, an, models, pairs, by_theta, by_theta_steady):
     # Fig. 2.4c: grouped bars of F_b, F_L, F_nz, F_tz for both frictions.
     fig, ax = plt.subplots(figsize=(6.4, 4.2))
     keys = [("Fb", "F_b"), ("FL", "F_L"), ("Fnz", "F_nz"), ("Ftz", "F_tz")]
@@ -399,9 +425,16 @@ def _plot(out, fr, de, an, models, pairs, by_theta):
     for key, name, col, mk in (("FL", "F_L", "tab:red", "^"), ("Fb", "F_b", "tab:blue", "s")):
         ax[0].errorbar(ths, [by_theta[t][key][0] for t in ths], yerr=[by_theta[t][key][1] for t in ths],
                        fmt=mk, color=col, capsize=3, label=f"DPM {name} (pair)")
+    if by_theta_steady:
+        tss = sorted(by_theta_steady)
+        for key, name, col, mk in (("FL", "F_L", "tab:red", "^"), ("Fb", "F_b", "tab:blue", "s")):
+            ax[0].errorbar([t + 0.15 for t in tss], [by_theta_steady[t][key][0] for t in tss],
+                           yerr=[by_theta_steady[t][key][1] for t in tss], fmt=mk, mfc="none", color=col,
+                           capsize=3, label=f"DPM {name}, long spin-up")
     ax[0].plot(ths, [models[(t, 15.0)][0]["FL"] for t in ths], "--", color="tab:red", label="model F_L, fit")
     diss = [models[(t, 15.0)][1]["FL"] for t in ths]
-    top = max(2.0, max(by_theta[t][k][0] + by_theta[t][k][1] for t in ths for k in ("FL", "Fb")) + 0.3)
+    shown = [d[t][k] for d in (by_theta, by_theta_steady) for t in d for k in ("FL", "Fb")]
+    top = max(2.0, max(v + c for v, c in shown) + 0.3)
     off = [f"{v:.1f}" for v in diss if v > top]
     ax[0].plot(ths, diss, ":", color="tab:red",
                label="model F_L, diss." + (f" (off scale: {', '.join(off)})" if off else ""))
