@@ -317,7 +317,7 @@ def main():
     g.add_argument("--medium", action="store_true",
                    help="quick x 5 steps, S = 1, 1.5, 2, 2.4, 3.2 at z0 = 15 and S = 2, 3.2 at z0 = 23, plate shear, free intruders, S = 2.4 trends (~30 min on 2 cores)")
     g.add_argument("--full", action="store_true",
-                   help="20..26 deg, S = 1..3.2 at two heights, every stage long (~4.5 h on 2 cores)")
+                   help="20..26 deg, S = 1..3.2 at two heights, every stage long (~5.5 h on 2 cores)")
     ap.add_argument("--check", action="store_true", help="assert the quick tolerances (ctest)")
     ap.add_argument("--angles", action="store_true",
                     help="with --quick or --medium: also the base flow at 20, 21, 23, 24, 25, 26 deg "
@@ -864,7 +864,7 @@ def write_report(out, name, mode, bases, law, cont, dpm_int, c_fit, c_fit_ci, c_
              "Plate shear (chapter 5: profiles, alpha, lift, the intruder stage on the closed-form plate "
              "flow), free intruders (c_d, the Northwestern model) and the S = 2.4 intruders across "
              "friction, depth and angle (Figs. 2.4c, A.1) are sections 6, 7 and 8 of the --medium and "
-             "--full versions. The full version (`--full`, ~4.5 h wall on two free cores) has not been run "
+             "--full versions. The full version (`--full`, ~5.5 h wall on two free cores) has not been run "
              "here; only its code path was smoke-tested (`--full --scale 0.005`).\n")
     text = "\n".join(L)
     with open(os.path.join(out, "report.md"), "w") as f:
