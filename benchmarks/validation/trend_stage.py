@@ -14,7 +14,9 @@ D = 1, k_s = 20 intruders, two per run 10 d apart in x:
     22-degree state: the intruders are inserted at once and nothing is
     averaged during a spin-up at the new angle. The flow there still
     accelerates; the report gives its drift, so the comparison is at the
-    flow state the run reached, not at a steady state.
+    flow state the run reached, not at a steady state. STEADY_RUNS repeat
+    the 24- and 26-degree pairs after a 2.7 M-step spin-up (steady flow;
+    --full, and --medium with --angles).
 
 Intervals (95 %): z, F_c, F_nz, F_tz and the lag from 8 consecutive blocks
 of the intruder time series (vcommon.block_ci: the forces stay correlated
