@@ -27,6 +27,7 @@ w1 the model velocity for c_d = 1 over the same duration and s the DPM's
 95 % half-width; the model is then rerun with the fitted c_d and compared
 with the CHECK intruders, which play no part in the fit.
 """
+import csv
 import math
 import os
 
@@ -178,6 +179,30 @@ def run_model(args, work, tag, ints, theta, h, phi, law, model, c_d=1.0):
     return dict(rows=rows, wall=wall, c_d=c_d, model=model)
 
 
+def calibrate(args, work, ints, theta, h, phi, law):
+    """The model runs of the c_d calibration on one base flow: c_d = 1 (the
+    unit velocities), the fit, the model at the fitted c_d (1 where none
+    fits) and the Northwestern model. Returns (unit, cd, fitted, nw)."""
+    unit = run_model(args, work, "dissertation_cd1", ints, theta, h, phi, law, "dissertation", 1.0)
+    cd = fit_cd(ints, unit)
+    fitted = run_model(args, work, "dissertation_cd_fit", ints, theta, h, phi, law, "dissertation",
+                       cd[0] if np.isfinite(cd[0]) else 1.0)
+    nw = run_model(args, work, "northwestern", ints, theta, h, phi, law, "northwestern")
+    return unit, cd, fitted, nw
+
+
+def write_csv(out, ints, unit, fitted, nw, cd):
+    """OUT/free_intruders.csv: one row per intruder (columns in the README)."""
+    with open(os.path.join(out, "free_intruders.csv"), "w") as f:
+        w = csv.writer(f)
+        w.writerow(["set", "S", "D", "z_start", "window", "w_dpm", "w_dpm_ci", "w_model_cd1", "w_model_cd_fit",
+                    "w_northwestern", "c_d_fit", "c_d_fit_ci"])
+        for it, r1, rf, rn in zip(ints, unit["rows"], fitted["rows"], nw["rows"]):
+            w.writerow([it["role"], it["S"], it["D"], f"{it['z0']:.4f}", f"{it['T']:.3f}", f"{it['w'][0]:.5g}",
+                        f"{it['w'][1]:.3g}", f"{r1['w']:.5g}", f"{rf['w']:.5g}", f"{rn['w']:.5g}",
+                        f"{cd[0]:.4g}", f"{cd[1]:.3g}"])
+
+
 def fit_cd(ints, unit):
     """1/c_d by weighted least squares of w_DPM = w1/c_d over the fit set."""
     num = den = 0.0
@@ -255,7 +280,6 @@ def main():
     the command line (section 1 of a report: the DPM stress-ratio angle, h,
     phi and the fitted mu(I))."""
     import argparse
-    import csv
     import sys
     import types
     from concurrent.futures import ThreadPoolExecutor
@@ -289,25 +313,14 @@ def main():
     with ThreadPoolExecutor(max_workers=2) as pool:
         fs_ = [pool.submit(run_dpm, args, fm, r, work) for r in fm["runs"]]
         ints = [it for f in fs_ for it in analyse_dpm(f.result(), fm)]
-    unit = run_model(args, work, "dissertation_cd1", ints, a.theta, a.h, a.phi, law, "dissertation", 1.0)
-    cd = fit_cd(ints, unit)
-    fitted = run_model(args, work, "dissertation_cd_fit", ints, a.theta, a.h, a.phi, law, "dissertation",
-                       cd[0] if np.isfinite(cd[0]) else 1.0)
-    nw = run_model(args, work, "northwestern", ints, a.theta, a.h, a.phi, law, "northwestern")
+    unit, cd, fitted, nw = calibrate(args, work, ints, a.theta, a.h, a.phi, law)
     L = [f"# Free intruders, long runs ({a.steps} steps: {', '.join(names)})\n",
          f"Written by `benchmarks/validation/free_stage.py --steps {a.steps} --runs {a.runs} --theta {a.theta} "
          f"--h {a.h} --phi {a.phi} --I0 {a.I0}` on the base flow of the medium report's section 1.\n"]
     L += report(out, ints, fitted, unit, nw, cd, a.theta, a.h, a.phi, fm)
     with open(os.path.join(out, "report.md"), "w") as f:
         f.write("\n".join(L) + "\n")
-    with open(os.path.join(out, "free_intruders.csv"), "w") as f:
-        w = csv.writer(f)
-        w.writerow(["set", "S", "D", "z_start", "window", "w_dpm", "w_dpm_ci", "w_model_cd1", "w_model_cd_fit",
-                    "w_northwestern", "c_d_fit", "c_d_fit_ci"])
-        for it, r1, rf, rn in zip(ints, unit["rows"], fitted["rows"], nw["rows"]):
-            w.writerow([it["role"], it["S"], it["D"], f"{it['z0']:.4f}", f"{it['T']:.3f}", f"{it['w'][0]:.5g}",
-                        f"{it['w'][1]:.3g}", f"{r1['w']:.5g}", f"{rf['w']:.5g}", f"{rn['w']:.5g}",
-                        f"{cd[0]:.4g}", f"{cd[1]:.3g}"])
+    write_csv(out, ints, unit, fitted, nw, cd)
     log("\n".join(L))
 
 

@@ -46,8 +46,8 @@ import plate_stage
 import trend_stage
 import vcommon
 from vcommon import (DEFAULT_LAW, HERE, RHO_P, ROOT, cached, ci95, fmt, log,
-                     mu_law, read_csv, read_summary, run, run_dpm_chute, run_scene, smooth_slope, tofloat,
-                     widened)
+                     mu_law, read_csv, read_intruder_summary, read_summary, run, run_dpm_chute, run_scene,
+                     smooth_slope, widened)
 
 MODES = {
     # quick: one angle, 6 x 8000 steps (4.8 time units) of CG; two S = 2
@@ -263,17 +263,10 @@ def run_dpm_intruders(args, mode, r, work):
     wall = run_dpm_chute(args, d, r["spec"], mode["intruder_steps"], mode["intruder_start"], mode["voronoi"])
     log(f"  DPM intruders {r['name']} done ({wall:.0f} s)")
     prof = read_csv(os.path.join(d, "profile.csv"))
-    m = read_csv(os.path.join(d, "intruders.csv"))
-    ids = sorted(set(int(v) for v in m["intruder"]))
     out = []
-    for k, i in enumerate(ids):
-        sel = [j for j in range(len(m["intruder"])) if int(m["intruder"][j]) == i]
-        q = {m["quantity"][j]: (tofloat(m["mean"][j]), tofloat(m["ci95"][j]), tofloat(m["batch_lag1"][j]))
-             for j in sel}
-        j0 = sel[0]
-        out.append(dict(run=r["name"], role=r["roles"][k % len(r["roles"])], S=float(m["S"][j0]),
-                        z0=float(m["z0"][j0]), q=q, wall=wall,
-                        steps=mode["intruder_steps"], start=mode["intruder_start"], profile=prof))
+    for k, it in enumerate(read_intruder_summary(os.path.join(d, "intruders.csv"))):
+        out.append(dict(run=r["name"], role=r["roles"][k % len(r["roles"])], S=it["S"], z0=it["z0"], q=it["q"],
+                        wall=wall, steps=mode["intruder_steps"], start=mode["intruder_start"], profile=prof))
     return out
 
 
@@ -505,22 +498,10 @@ def main():
         extra.append(f"(plate analysis {time.time() - t0:.1f} s)\n")
     if free_dpm:
         th_eff = math.degrees(math.atan(b0["bulk_ci"]["ratio"][0]))
-        fw = os.path.join(work, "free_model")
-        unit = free_stage.run_model(args, fw, "dissertation_cd1", free_dpm, th_eff, b0["h"], phi0, law,
-                                    "dissertation", 1.0)
-        cd = free_stage.fit_cd(free_dpm, unit)
-        fitted = free_stage.run_model(args, fw, "dissertation_cd_fit", free_dpm, th_eff, b0["h"], phi0, law,
-                                      "dissertation", cd[0] if np.isfinite(cd[0]) else 1.0)
-        nw = free_stage.run_model(args, fw, "northwestern", free_dpm, th_eff, b0["h"], phi0, law, "northwestern")
+        unit, cd, fitted, nw = free_stage.calibrate(args, os.path.join(work, "free_model"), free_dpm, th_eff,
+                                                    b0["h"], phi0, law)
         extra += free_stage.report(out, free_dpm, fitted, unit, nw, cd, th_eff, b0["h"], phi0, fmode)
-        with open(os.path.join(out, "free_intruders.csv"), "w") as f:
-            w = csv.writer(f)
-            w.writerow(["set", "S", "D", "z_start", "window", "w_dpm", "w_dpm_ci", "w_model_cd1", "w_model_cd_fit",
-                        "w_northwestern", "c_d_fit", "c_d_fit_ci"])
-            for it, r1, rf, rn in zip(free_dpm, unit["rows"], fitted["rows"], nw["rows"]):
-                w.writerow([it["role"], it["S"], it["D"], f"{it['z0']:.4f}", f"{it['T']:.3f}", f"{it['w'][0]:.5g}",
-                            f"{it['w'][1]:.3g}", f"{r1['w']:.5g}", f"{rf['w']:.5g}", f"{rn['w']:.5g}",
-                            f"{cd[0]:.4g}", f"{cd[1]:.3g}"])
+        free_stage.write_csv(out, free_dpm, unit, fitted, nw, cd)
     if trend_dpm:
         def base_of(theta):
             b = bases.get(theta, b0)  # the angle's own DPM base flow where it was run (--angles)

@@ -53,7 +53,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from vcommon import block_ci, fmt, log, read_csv, run_dpm_chute, tofloat, widened
+from vcommon import block_ci, fmt, log, read_csv, read_intruder_summary, run_dpm_chute, widened
 
 
 def _pair(z_a, z_b, M=1):
@@ -132,15 +132,12 @@ def analyse(res, tm):
     samples, batch means widened by their lag-1 correlation), and block
     intervals (vcommon.block_ci) from the time series for z, F_c, F_nz, F_tz
     and the lag; F_L = F_c - F_b with the two intervals combined."""
-    m = read_csv(os.path.join(res["dir"], "intruders.csv"))
     ts = read_csv(os.path.join(res["dir"], "intruder_timeseries.csv"))
     r = res["run"]
     flow = _flow_state(res["dir"], tm["start"] + res["spinup"])
     out = []
-    for i in sorted(set(int(v) for v in m["intruder"])):
-        rows = [j for j in range(len(m["intruder"])) if int(m["intruder"][j]) == i]
-        q = {m["quantity"][j]: (tofloat(m["mean"][j]), tofloat(m["ci95"][j]), tofloat(m["batch_lag1"][j]))
-             for j in rows}
+    for summ in read_intruder_summary(os.path.join(res["dir"], "intruders.csv")):
+        i, q = summ["id"], summ["q"]
         Fgz = q["F_gz"][0]
         sel = (ts["intruder"] == i) & (ts["step"] >= tm["start"] + res["spinup"])
         blk = {k: block_ci(ts[k][sel]) for k in ("z", "F_cz", "F_nz", "F_tz", "lag_x")}
@@ -150,9 +147,8 @@ def analyse(res, tm):
 
         Fb = (q["F_b"][0] / Fgz, widened(q["F_b"][1], q["F_b"][2]) / Fgz)
         Fc = ratio("F_cz")
-        j0 = rows[0]
-        out.append(dict(run=r["name"], sets=r["sets"], theta=r["theta"], S=float(m["S"][j0]),
-                        M=float(m["M"][j0]), z0=float(m["z0"][j0]), intruder=i,
+        out.append(dict(run=r["name"], sets=r["sets"], theta=r["theta"], S=summ["S"], M=summ["M"], z0=summ["z0"],
+                        intruder=i,
                         z=blk["z"][:2], phi_p=(q["phi_p"][0], widened(q["phi_p"][1], q["phi_p"][2])),
                         phi_bulk=q["phi_bulk"][0],
                         Fc=Fc, FL=(Fc[0] - Fb[0], math.hypot(Fc[1], Fb[1])), Fb=Fb,

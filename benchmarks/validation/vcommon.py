@@ -83,6 +83,21 @@ def read_csv(path):
     return cols
 
 
+def read_intruder_summary(path):
+    """The dpm_chute scene's long-format intruders.csv, one dict per
+    intruder in id order: id, S, M, z0 and q = {quantity: (mean, ci95,
+    batch_lag1)} (NaN where the scene leaves a field empty)."""
+    m = read_csv(path)
+    out = []
+    for i in sorted(set(int(v) for v in m["intruder"])):
+        rows = [j for j in range(len(m["intruder"])) if int(m["intruder"][j]) == i]
+        q = {m["quantity"][j]: (tofloat(m["mean"][j]), tofloat(m["ci95"][j]), tofloat(m["batch_lag1"][j]))
+             for j in rows}
+        j0 = rows[0]
+        out.append(dict(id=i, S=float(m["S"][j0]), M=float(m["M"][j0]), z0=float(m["z0"][j0]), q=q))
+    return out
+
+
 def read_summary(path):
     out = {}
     with open(path) as f:
