@@ -92,6 +92,10 @@ namespace granflow
                       "First sampled shear step (skip the start-up of the flow)");
     prm.declare_entry("Sample interval", "10", Integer(1));
     prm.declare_entry("Profile bin width", "1", Double(), "Bins of u_x(z), from z = 0");
+    prm.declare_entry("Voronoi interval", "0", Integer(0),
+                      "Shear steps between the intruders' radical-Voronoi samples (phi_p, the "
+                      "bulk phi at their height, F_b/weight = phi/phi_p; a multiple of the "
+                      "sample interval; 3D, one rank; 0: none)");
     prm.leave_subsection();
 
     prm.enter_subsection("Checkpoint");
@@ -197,6 +201,7 @@ namespace granflow
     o.start_step        = prm.get_integer("Start step");
     o.sample_interval   = prm.get_integer("Sample interval");
     o.profile_bin_width = prm.get_double("Profile bin width");
+    o.voronoi_interval  = prm.get_integer("Voronoi interval");
     prm.leave_subsection();
     prm.enter_subsection("Output");
     const std::string dir        = prm.get("Directory");

@@ -33,7 +33,7 @@ granflow_dem_setup_target(granflow_dem)
 # CGAL the library still builds and its functions throw (power_voronoi.h).
 set(CGAL_DO_NOT_WARN_ABOUT_CMAKE_BUILD_TYPE TRUE)
 find_package(CGAL QUIET)
-add_library(granflow_dem_voronoi STATIC power_voronoi.cc)
+add_library(granflow_dem_voronoi STATIC power_voronoi.cc local_packing.cc)
 target_include_directories(granflow_dem_voronoi PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
 granflow_dem_setup_target(granflow_dem_voronoi)
 if(CGAL_FOUND)
@@ -58,7 +58,7 @@ granflow_dem_setup_target(granflow_dem_chute)
 # Plate-driven shear cell (chapter 5): rough walls of fixed particles, the
 # rigid top plate under constant pressure, 2D disks.
 add_library(granflow_dem_plate STATIC rough_wall.cc plate_shear.cc particle_vtu.cc)
-target_link_libraries(granflow_dem_plate PUBLIC granflow_dem)
+target_link_libraries(granflow_dem_plate PUBLIC granflow_dem granflow_dem_voronoi)
 granflow_dem_setup_target(granflow_dem_plate)
 
 # A periodic wedge of the split-bottom ring shear cell (chapter 6): rough

@@ -1,6 +1,7 @@
 #include "dem/intruder_monitor.h"
 
 #include "dem/binary_io.h"
+#include "dem/local_packing.h"
 #include "dem/power_voronoi.h"
 
 #include <algorithm>
@@ -237,73 +238,28 @@ void IntruderMonitor::sample_voronoi(const DemSystem &system)
   const std::size_t ni = intruders_.size();
   std::vector<std::size_t> idx(ni);
   intruder_x_.resize(ni);
-  double r_max = 0.0;
-  for (double r : p.radius)
-    r_max = std::max(r_max, r);
   for (std::size_t k = 0; k < ni; ++k)
     {
       idx[k] = system.tracked_index(slot_of(system, intruders_[k].id));
       intruder_x_[k] = p.position[idx[k]];
     }
-  const double pi = 3.14159265358979323846;
-  std::vector<Vec3> c;
-  std::vector<double> r;
-  std::vector<std::size_t> queries;
-  std::vector<double> bulk_volume;
+  // Bulk: flowing particles that are no intruder, outside the exclusion zone.
+  const auto bulk = [&](std::size_t i) {
+    return !p.fixed[i] && std::find(idx.begin(), idx.end(), i) == idx.end() &&
+           !excluded(system, p.position[i]);
+  };
   for (std::size_t k = 0; k < ni; ++k)
     {
       const Intruder &in = intruders_[k];
-      const double zp = intruder_x_[k].z;
-      const double half = in.radius + options_.voronoi_margin;
-      c.clear();
-      r.clear();
-      queries.clear();
-      bulk_volume.clear();
-      std::size_t me = 0;
-      for (std::size_t i = 0; i < p.size(); ++i)
-        {
-          const Vec3 &x = p.position[i];
-          if (std::fabs(x.z - zp) >= half)
-            continue;
-          if (i == idx[k])
-            {
-              me = c.size();
-              queries.push_back(me);
-            }
-          else if (!p.fixed[i] && std::find(idx.begin(), idx.end(), i) == idx.end() &&
-                   std::fabs(x.z - zp) < options_.phi_slab_half_width && !excluded(system, x))
-            {
-              queries.push_back(c.size());
-              bulk_volume.push_back(4.0 / 3.0 * pi * p.radius[i] * p.radius[i] * p.radius[i]);
-            }
-          c.push_back(x);
-          r.push_back(p.radius[i]);
-        }
-      const std::vector<double> vol = periodic_power_cell_volumes(
-        c, r, system.domain(), queries, options_.voronoi_margin + 2.0 * r_max);
-      double v_sum = 0.0, cell_sum = 0.0, phi_p = nan;
-      std::size_t b = 0;
-      for (std::size_t q = 0; q < queries.size(); ++q)
-        {
-          if (queries[q] == me)
-            {
-              phi_p = std::isfinite(vol[q]) && vol[q] > 0.0 ? in.volume / vol[q] : nan;
-              continue;
-            }
-          if (std::isfinite(vol[q]) && vol[q] > 0.0)
-            {
-              v_sum += bulk_volume[b];
-              cell_sum += vol[q];
-            }
-          ++b;
-        }
-      const double phi_bulk = cell_sum > 0.0 ? v_sum / cell_sum : nan;
-      if (!std::isnan(phi_p))
-        acc_[k][q_phi_p].add(phi_p);
-      if (!std::isnan(phi_bulk))
-        acc_[k][q_phi_bulk].add(phi_bulk);
-      if (!std::isnan(phi_p) && !std::isnan(phi_bulk))
-        acc_[k][q_fb].add(phi_bulk / phi_p * in.weight_z);
+      const LocalPacking f =
+        local_packing(p.position, p.radius, system.domain(), idx[k], in.volume,
+                      options_.voronoi_margin, options_.phi_slab_half_width, bulk);
+      if (!std::isnan(f.phi_p))
+        acc_[k][q_phi_p].add(f.phi_p);
+      if (!std::isnan(f.phi_bulk))
+        acc_[k][q_phi_bulk].add(f.phi_bulk);
+      if (!std::isnan(f.phi_p) && !std::isnan(f.phi_bulk))
+        acc_[k][q_fb].add(f.phi_bulk / f.phi_p * in.weight_z);
     }
 }
 

@@ -3,6 +3,8 @@
 #include "dem/rough_wall.h"
 #include "dem/binary_io.h"
 #include "dem/checkpoint.h"
+#include "dem/local_packing.h"
+#include "dem/power_voronoi.h"
 
 #include <algorithm>
 #include <chrono>
@@ -627,9 +629,10 @@ void write_timeseries_row(std::ostream *stream, std::uint64_t step, const PlateS
       << -fb.z / A << ',' << fb.x / A << ',' << ke << '\n';
 }
 
-void sample(const PlateShearCell &cell, double bin_width, PlateShearSummary &s,
-            std::vector<double> &count_sum)
+void sample(const PlateShearCell &cell, const PlateShearRunOptions &o, bool voronoi,
+            PlateShearSummary &s, std::vector<double> &count_sum)
 {
+  const double bin_width = o.profile_bin_width;
   const double A = cell.area();
   const Vec3 &ft = cell.force_on_plate(), &fb = cell.force_on_base();
   const Vec3 ext = cell.external_force();
@@ -699,6 +702,31 @@ void sample(const PlateShearCell &cell, double bin_width, PlateShearSummary &s,
       }
     return false;
   };
+  if (voronoi)
+    {
+      const auto bulk = [&](std::size_t i) {
+        return p.species[i] == PlateShearCell::bulk_species && !excluded(p.position[i]);
+      };
+      for (std::size_t k = 0; k < intruders.size(); ++k)
+        {
+          std::size_t self = 0; // one rank (PlateShearRun refuses more): it is here
+          while (self < p.size() && p.species[self] != 3 + k)
+            ++self;
+          if (self == p.size())
+            throw std::logic_error("granflow::dem plate shear: intruder " + std::to_string(k) +
+                                   " is missing");
+          const LocalPacking f =
+            local_packing(p.position, p.radius, system.domain(), self, intruders[k].volume,
+                          o.voronoi_margin, o.phi_slab_half_width, bulk);
+          PlateIntruderSummary &is = s.intruders[k];
+          if (!std::isnan(f.phi_p))
+            is.phi_p.add(f.phi_p);
+          if (!std::isnan(f.phi_bulk))
+            is.phi_bulk.add(f.phi_bulk);
+          if (!std::isnan(f.phi_p) && !std::isnan(f.phi_bulk))
+            is.buoyancy_over_weight.add(f.phi_bulk / f.phi_p);
+        }
+    }
   // Bins up to the highest bulk particle on any rank; per bin the sum of
   // u_x and the count (bins [0, n_bins) then counts [n_bins, 2 n_bins)).
   double z_top = 0.0;
@@ -749,6 +777,21 @@ PlateShearRun::PlateShearRun(const PlateShearCell &cell, const PlateShearRunOpti
                                 "width must be positive");
   if (o_.start_step > o_.shear_steps)
     throw std::invalid_argument("granflow::dem plate shear: start step beyond the shear steps");
+  if (o_.voronoi_interval > 0 && !cell.intruders().empty())
+    {
+      if (o_.voronoi_interval % o_.sample_interval != 0)
+        throw std::invalid_argument("granflow::dem plate shear: the Voronoi interval must be a "
+                                    "multiple of the sample interval");
+      if (cell.parameters().dimension != 3)
+        throw std::invalid_argument("granflow::dem plate shear: Voronoi volume fractions need "
+                                    "spheres (Cell/Dimension = 3) or a Voronoi interval of 0");
+      if (cell.system().exchange() && cell.system().exchange()->n_ranks() > 1)
+        throw std::invalid_argument("granflow::dem plate shear: Voronoi volume fractions run on "
+                                    "one rank only: set the Voronoi interval to 0 or use one rank");
+      if (!power_voronoi_available())
+        throw std::invalid_argument("granflow::dem plate shear: Voronoi volume fractions need "
+                                    "CGAL (configure with CGAL or set the Voronoi interval to 0)");
+    }
   s_.pressure_set = cell.parameters().plate_pressure;
   s_.plate_velocity = cell.parameters().plate_velocity;
   s_.area = cell.area();
@@ -842,7 +885,8 @@ void PlateShearRun::advance(PlateShearCell &cell, std::uint64_t until)
               write_timeseries_row(o_.timeseries, k, cell, false);
               if (ks >= o_.start_step)
                 {
-                  sample(cell, o_.profile_bin_width, s_, count_sum_);
+                  sample(cell, o_, o_.voronoi_interval > 0 && ks % o_.voronoi_interval == 0,
+                         s_, count_sum_);
                   ++n_samples_;
                 }
             }
@@ -931,7 +975,8 @@ void PlateShearRun::save(BinaryWriter &out) const
     }
   out.value<std::uint64_t>(s_.intruders.size());
   for (const PlateIntruderSummary &is : s_.intruders)
-    for (const BatchMeans *b : {&is.z, &is.u_x, &is.u_z, &is.omega_y, &is.spring_force})
+    for (const BatchMeans *b : {&is.z, &is.u_x, &is.u_z, &is.omega_y, &is.spring_force, &is.phi_p,
+                                &is.phi_bulk, &is.buoyancy_over_weight})
       b->save(out);
 }
 
@@ -970,7 +1015,8 @@ void PlateShearRun::load(BinaryReader &in)
   if (in.value<std::uint64_t>() != s_.intruders.size())
     in.fail("a different number of intruders");
   for (PlateIntruderSummary &is : s_.intruders)
-    for (BatchMeans *b : {&is.z, &is.u_x, &is.u_z, &is.omega_y, &is.spring_force})
+    for (BatchMeans *b : {&is.z, &is.u_x, &is.u_z, &is.omega_y, &is.spring_force, &is.phi_p,
+                          &is.phi_bulk, &is.buoyancy_over_weight})
       b->load(in);
 }
 
@@ -1145,6 +1191,12 @@ void write_plate_intruders(std::ostream &out, const PlateShearSummary &s)
       out << head.str() << "u_bulk_x," << is.u_bulk << ',' << is.u_bulk_ci95 << ",\n";
       out << head.str() << "lag_x," << is.lag << ',' << is.lag_ci95 << ",\n";
       out << head.str() << "F_gz," << is.weight_z << ",,\n";
+      if (is.phi_p.count() > 0)
+        {
+          row("phi_p", is.phi_p);
+          row("phi_bulk", is.phi_bulk);
+          row("F_b_over_weight", is.buoyancy_over_weight);
+        }
     }
 }
 
@@ -1173,7 +1225,10 @@ void print_plate_summary(std::ostream &out, const PlateShearSummary &s)
       const PlateIntruderSummary &is = s.intruders[k];
       out << "  intruder " << k << " (" << describe(is.intruder.spec) << "): z " << pm(is.z)
           << ", F_sp " << pm(is.spring_force) << " (F_gz " << is.weight_z << "), u_x "
-          << pm(is.u_x) << ", lag " << is.lag << " +- " << is.lag_ci95 << "\n";
+          << pm(is.u_x) << ", lag " << is.lag << " +- " << is.lag_ci95;
+      if (is.phi_p.count() > 0)
+        out << ", phi_p " << pm(is.phi_p) << ", phi " << pm(is.phi_bulk);
+      out << "\n";
     }
 }
 } // namespace granflow::dem

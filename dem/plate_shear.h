@@ -230,6 +230,13 @@ struct PlateShearRunOptions
   std::uint64_t start_step = 10000;
   std::uint64_t sample_interval = 10;
   double profile_bin_width = 1.0;
+  /// Every this many shear steps from start_step on (0: never; a multiple
+  /// of sample_interval), each intruder's radical-Voronoi phi_p and the bulk
+  /// phi at its height (local_packing.h: slab +-phi_slab_half_width, bulk
+  /// outside the exclusion zone). 3D, one rank, CGAL.
+  std::uint64_t voronoi_interval = 0;
+  double voronoi_margin = 4.0;
+  double phi_slab_half_width = 1.0;
   /// Time series (CSV, every sample_interval steps of both phases); may be null.
   std::ostream *timeseries = nullptr;
   /// Progress lines (phase, step, plate height, P_top, ETA); may be null.
@@ -252,6 +259,10 @@ struct PlateIntruderSummary
 {
   Intruder intruder;
   BatchMeans z, u_x, u_z, omega_y, spring_force;
+  /// Voronoi samples (voronoi_interval): phi_p, the bulk phi at the
+  /// intruder's height and their ratio phi/phi_p = F_b/(m_p |g|), the
+  /// generalised buoyancy (dissertation Eq. 2.5) in units of the weight.
+  BatchMeans phi_p, phi_bulk, buoyancy_over_weight;
   /// Undisturbed bulk velocity at <z> (profile, linear between bin centres)
   /// and the lag lambda_x = <u_x> - u_bulk (chapter 5, Eq. 5.1).
   double u_bulk = 0.0, u_bulk_ci95 = 0.0, lag = 0.0, lag_ci95 = 0.0;
@@ -348,7 +359,8 @@ void write_plate_profile(std::ostream &out, const PlateShearSummary &summary);
 /// Summary CSV: quantity,mean,ci95,n_samples.
 void write_plate_summary(std::ostream &out, const PlateShearSummary &summary);
 /// Intruder CSV (long format): intruder,S,D,M,mode,k_s,z0,quantity,mean,ci95,n_samples
-/// with quantities z u_x u_z omega_y F_sp, then u_bulk_x lag_x F_gz.
+/// with quantities z u_x u_z omega_y F_sp, then u_bulk_x lag_x F_gz, then
+/// (with Voronoi samples) phi_p phi_bulk F_b_over_weight.
 void write_plate_intruders(std::ostream &out, const PlateShearSummary &summary);
 /// Human-readable summary.
 void print_plate_summary(std::ostream &out, const PlateShearSummary &summary);

@@ -19,6 +19,7 @@ dissertation's Eq. 3.9 without phi under the root, its 0.049).
 """
 import csv
 import math
+import os
 import sys
 
 import matplotlib
@@ -27,28 +28,10 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+from granflow_outputs import read_csv, read_summary  # noqa: E402
+
 RHO_P = 6.0 / math.pi
-
-
-def read_csv(path):
-    with open(path) as f:
-        r = csv.reader(f)
-        head = next(r)
-        rows = [[float(v) for v in row] for row in r if row]
-    a = np.array(rows)
-    return {h: a[:, k] for k, h in enumerate(head)}
-
-
-def read_summary(path):
-    out = {}
-    with open(path) as f:
-        for line in f:
-            k, v = line.split()
-            try:
-                out[k] = float(v)
-            except ValueError:
-                out[k] = v
-    return out
 
 
 def main(prefix):

@@ -24,6 +24,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+from granflow_outputs import read_summary  # noqa: E402
+
 here = os.path.dirname(os.path.abspath(__file__))
 root = os.path.abspath(os.path.join(here, "..", ".."))
 exe = os.path.join(root, "build", "dem", "granflow_dem_cg_chute")
@@ -33,18 +36,6 @@ steps = int(sys.argv[1]) if len(sys.argv) > 1 else 2000
 tilings = (sys.argv[2] if len(sys.argv) > 2 else "1x1,2x1,2x2,4x2").split(",")
 cg_every = 100
 voronoi_every = 1000
-
-
-def summary(path):
-    out = {}
-    with open(path) as f:
-        for line in f:
-            k, v = line.split()
-            try:
-                out[k] = float(v)
-            except ValueError:
-                out[k] = v
-    return out
 
 
 def fit(n, t):
@@ -60,7 +51,7 @@ with tempfile.TemporaryDirectory() as tmp:
         cmd = [exe, data, str(steps), "--every", str(cg_every), "--voronoi-every", str(voronoi_every),
                "--sample-every", str(steps), "--replicate", f"{nx},{ny}", "--out", prefix]
         subprocess.run(cmd, check=True, stderr=subprocess.DEVNULL)
-        s = summary(prefix + "_summary.txt")
+        s = read_summary(prefix + "_summary.txt")
         rows.append({
             "tiling": tl,
             "n_flowing": int(s["n_flowing"]),

@@ -30,9 +30,9 @@ x is the flow curve's log slope), evaluated with a fitted mu(I).
 Lift (Fig. 5.6): tethered intruders (k_s = 400, D = 1, M = 1), one per run,
 at z0 inside the flowing layer, in a cell of L_y = 7 with 1120 particles (the
 base flow's particles per area; L_y = 5 admits only S < 2.3). z balance F_c,z + F_sp - F_gz = 0, so
-F_L,z = F_gz - F_sp - F_b with F_b = phi B(S) F_gz (Eq. 2.6, c = -1.2: the
-plate scene has no Voronoi measurement) for g_x = 0 and F_L,z = -F_sp for
-g_z = 0. Scaled lift c_Lz = -F_L,z / (phi B |gdot| deta/dz V_p) (SPEC 5 sign
+F_L,z = F_gz - F_sp - F_b with F_b = <phi/phi_p> F_gz, the scene's radical
+Voronoi samples (Eq. 2.5; Eq. 2.6 with c = -1.2 beside it), for g_x = 0 and
+F_L,z = -F_sp for g_z = 0. Scaled lift c_Lz = -F_L,z / (phi B |gdot| deta/dz V_p) (SPEC 5 sign
 convention: positive means towards low viscosity); x: c_Lx/c_d =
 -pi eta d_p lambda_x / (phi B gdot deta/dz V_p) (3D Stokes drag, A.5), the
 base-flow fields taken at <z_p> from the base-flow run of the same
@@ -65,6 +65,7 @@ CONFIGS = {
     "horizontal": dict(angle=90.0, P0=100.0, V=10.0, z0=8.0, label="g_z = 0 (gravity along the flow)"),
 }
 BIN = 0.5
+VORONOI = 1000  # shear steps between the intruders' Voronoi samples (as the chute's)
 SCENE = os.path.join(ROOT, "scenes", "dpm_plate_shear.prm")
 
 
@@ -129,7 +130,7 @@ def run_intruder(args, pm, name, S, work):
              f"Measurements/Start step={pm['intr_start']}", f"Intruders/Intruders={spec}",
              # d_p + skin < L_y/2 (the scene's periodic-image limit): L_y = 7
              # with 1120 particles (the base flow's 800 per 50 d^2) admits S = 3.
-             "Cell/Length y=7", "Particles/Number=1120",
+             "Cell/Length y=7", "Particles/Number=1120", f"Measurements/Voronoi interval={VORONOI}",
              "Checkpoint/Every=0", f"Output/Directory={d}"]
     wall = cached(args, os.path.join(d, "wall_seconds.txt"),
                   lambda: run(_cmd(args, _sets(cfg, extra)), ROOT, os.path.join(d, "log.txt"), nice=args.nice))
@@ -288,13 +289,16 @@ def analyse_intruder(it, base):
     dlneta = _slope(z[sel], np.log(pr["eta"][0][sel]))
     deta = eta * dlneta
     phi = float(np.mean(pr["phi"][0][(z > 2.5) & (z < base["ci"]["H"][0] - 2.5)]))
-    phi_p = (phi - 1.0) * S ** -1.2 + 1.0
-    phiB = phi / phi_p
+    phiB_eq26 = phi / ((phi - 1.0) * S ** -1.2 + 1.0)
+    # The intruder's own Voronoi buoyancy where the run sampled it (runs of
+    # an earlier scene without it: Eq. 2.6).
+    measured = "F_b_over_weight" in q
+    phiB, phiB_c = q["F_b_over_weight"] if measured else (phiB_eq26, 0.0)
     Vp = math.pi * S ** 3 / 6.0
     Fgz = q["F_gz"][0]
     Fsp, Fsp_c = q["F_sp"]
     if base["name"] == "vertical":
-        FL, FL_c = Fgz - Fsp - phiB * Fgz, Fsp_c
+        FL, FL_c = Fgz - Fsp - phiB * Fgz, math.hypot(Fsp_c, phiB_c * Fgz)
     else:
         FL, FL_c = -Fsp, Fsp_c
     X = phiB * abs(gd) * deta * Vp
@@ -302,6 +306,8 @@ def analyse_intruder(it, base):
     Y = phiB * gd * deta * Vp
     return dict(S=S, name=base["name"], z=q["z"], z0=CONFIGS[base["name"]]["z0"], Fsp=q["F_sp"], Fgz=Fgz,
                 FL=(FL, FL_c), gdot=gd, eta=eta, deta=deta, phi=phi, phiB=phiB, X=X,
+                phiB_measured=(phiB, phiB_c) if measured else None, phiB_eq26=phiB_eq26,
+                phi_p=q.get("phi_p"), phi_voronoi=q.get("phi_bulk"),
                 cLz=(-FL / X, abs(FL_c / X)), scaled_noB=(-FL / (X / phiB), abs(FL_c / (X / phiB))),
                 lag=(lam, lam_c),
                 # x balance lift = drag only without gravity along x (g_x = 0).
@@ -417,18 +423,23 @@ def report(out, bases, ints, chute_law, plate_law, fit_name, models=None):
              f"the same particles per area as the base flow, room for S = 3), {pm['settle']} settling + "
              f"{pm['intr_shear']} shear steps averaged from shear step {pm['intr_start']}; batch-means "
              "intervals of the scene. Base-flow fields (gdot, eta, deta/dz over +-1.5 d, phi) from "
-             "the base-flow run of the same configuration at <z_p>; phi B from Eq. 2.6 with c = -1.2 "
-             "(the plate scene measures no Voronoi phi_p). c_Lz = -F_L,z/(phi B |gdot| deta/dz V_p) "
+             "the base-flow run of the same configuration at <z_p>; phi B = <phi/phi_p> F_b/F_gz, "
+             f"the intruder's radical-Voronoi samples every {VORONOI} steps (Eq. 2.5; Eq. 2.6 with "
+             "c = -1.2 and the CG phi beside it). c_Lz = -F_L,z/(phi B |gdot| deta/dz V_p) "
              "(positive: towards low viscosity, SPEC 5); Fig. 5.6a plots F_L/(gdot deta/dz V_p) "
              "(column 'scaled, no B'; ~1 at large S there, for 2D disks). c_Lx/c_d = "
              "-pi eta d_p lambda_x/(phi B gdot deta/dz V_p) (3D Stokes drag; Fig. 5.6b is this "
              "collapse for 2D), for g_x = 0 only (with gravity along x the x balance also holds "
              "the intruder's weight minus its buoyancy).\n")
-    L.append("| configuration | S | z0 | <z_p> | F_sp | F_gz | F_L,z | gdot | eta | deta/dz | "
+    L.append("| configuration | S | z0 | <z_p> | phi_p (Voronoi) | phi (Voronoi) | phi B (Voronoi) | "
+             "phi B (Eq. 2.6) | F_sp | F_gz | F_L,z | gdot | eta | deta/dz | "
              "c_Lz | scaled, no B | lag lambda_x | c_Lx/c_d | DPM wall |")
-    L.append("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    L.append("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in sorted(ints, key=lambda r: (r["name"], r["S"])):
-        L.append(f"| {CONFIGS[r['name']]['label']} | {r['S']:g} | {r['z0']:g} | {fmt(*r['z'])} | "
+        vor = (f"{fmt(*r['phi_p'], 3)} | {fmt(*r['phi_voronoi'], 3)} | {fmt(*r['phiB_measured'], 3)}"
+               if r["phiB_measured"] else "- | - | -")
+        L.append(f"| {CONFIGS[r['name']]['label']} | {r['S']:g} | {r['z0']:g} | {fmt(*r['z'])} | {vor} | "
+                 f"{r['phiB_eq26']:.3f} | "
                  f"{fmt(*r['Fsp'], 3)} | {r['Fgz']:.3g} | {fmt(*r['FL'], 3)} | {r['gdot']:.3f} | "
                  f"{r['eta']:.1f} | {r['deta']:.2f} | {fmt(*r['cLz'], 3)} | {fmt(*r['scaled_noB'], 3)} | "
                  f"{fmt(*r['lag'], 3)} | {fmt(*r['cLx_over_cd'], 3)} | {r['wall']:.0f} s |")
@@ -454,8 +465,9 @@ def _model_section(ints, models, plate_law):
          "the cell's settings. "
          "'model/DPM' columns are ratios; the DPM F_L,z carries its 95 % interval.\n",
          "| configuration | S | gdot DPM / model | eta DPM / model | deta/dz DPM / model | F_L,z DPM | "
-         "F_L,z model | model/DPM | = fields (gdot deta/dz, model/DPM) | x c_L (chute c_L / c_Lz DPM) |",
-         "|---|---|---|---|---|---|---|---|---|---|"]
+         "F_L,z model | model/DPM | = fields (gdot deta/dz, model/DPM) | x c_L (chute c_L / c_Lz DPM) | "
+         "x phi B (Eq. 2.6 / DPM) |",
+         "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in sorted(ints, key=lambda r: (r["name"], r["S"])):
         m = models.get((r["name"], r["S"]))
         if m is None:
@@ -464,7 +476,7 @@ def _model_section(ints, models, plate_law):
         L.append(f"| {CONFIGS[r['name']]['label']} | {r['S']:g} | {r['gdot']:.3f} / {abs(m['gdot']):.3f} | "
                  f"{r['eta']:.1f} / {m['eta']:.1f} | {r['deta']:.2f} / {m['deta']:.2f} | {fmt(*r['FL'], 3)} | "
                  f"{m['FL']:.3g} | {ratio:.2f} | {abs(m['gdot'] * m['deta'] / (r['gdot'] * r['deta'])):.2f} | "
-                 f"{c_L / r['cLz'][0]:.2f} (c_Lz = {fmt(*r['cLz'], 3)}) |")
+                 f"{c_L / r['cLz'][0]:.2f} (c_Lz = {fmt(*r['cLz'], 3)}) | {r['phiB_eq26'] / r['phiB']:.2f} |")
     L.append("")
     rows = [(r, models[(r["name"], r["S"])]) for r in ints if (r["name"], r["S"]) in models]
     same_sign = sum(1 for r, m in rows if m["FL"] * r["FL"][0] > 0)
@@ -474,11 +486,13 @@ def _model_section(ints, models, plate_law):
     if allr:
         L.append(f"- Size with the chute's c_L: model/DPM = {min(allr):.2f} ... {max(allr):.2f}; the model is "
                  f"within the DPM's 95 % interval for {within} of {len(rows)}. The chute-calibrated c_L "
-                 "transfers to the plate cell only where that holds; the last column is the c_L the "
+                 "transfers to the plate cell only where that holds; the column 'x c_L' holds the c_L the "
                  "plate itself asks for, with the DPM's fields.")
     L.append("- The ratio splits into a base-flow factor (the closed form's gdot deta/dz at z0 over the "
-             "DPM's) and a coefficient factor (the chute's c_L over the c_Lz this cell asks for with the "
-             "DPM's own fields); phi B and V_p are the same on both sides. Where the closed form's gdot "
+             "DPM's), a coefficient factor (the chute's c_L over the c_Lz this cell asks for with the "
+             "DPM's own fields) and a buoyancy factor (the model's phi B, Eq. 2.6, over the DPM's "
+             "Voronoi one; 1 where the run has no Voronoi samples); V_p is the same on both sides. "
+             "Where the closed form's gdot "
              "at z0 is lower and its eta higher than the DPM's (columns 3-4), their product, which sets "
              "the lift, differs less (column 9). With vertical gravity the local law puts the shear "
              "right under the plate, where tau/p approaches mu_s + dmu and I diverges.\n")

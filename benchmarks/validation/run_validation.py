@@ -86,11 +86,14 @@ MODES = {
                                             "S=3.2,D=1,M=1,mode=tethered,k=20,x=15,z=23",
                                        roles=["check", "check"])],
                    intruder_steps=240000, intruder_start=60000, voronoi=250),
-    # full: 20..26 deg (fit on 21, 23, 25; check on 20, 22, 24, 26), 40 x
-    # 10000 steps of CG after 200000 steps of spin-up at the new angle;
-    # S = 1 .. 3.2 at z0 = 15 (fit) and z0 = 23 (check), one intruder per run.
+    # full: 20..26 deg (fit on 21, 23, 25; check on 20, 22, 24, 26), each
+    # spun up from the peers' 22-degree state until steady (chunks of 30
+    # time units, to within 2 % of <u_x>; the relaxation time is ~90 time
+    # units, README.md), then 40 x 10000 steps of CG; S = 1 .. 3.2 at
+    # z0 = 15 (fit) and z0 = 23 (check), one intruder per run.
     "full": dict(angles=[20.0, 21.0, 22.0, 23.0, 24.0, 25.0, 26.0],
-                 fit_angles=[21.0, 23.0, 25.0], segments=40, seg_steps=10000, spinup=200000,
+                 fit_angles=[21.0, 23.0, 25.0], segments=40, seg_steps=10000,
+                 spinup=dict(chunk=300000, tol=0.02, max_chunks=25),
                  cg_every=50, dz=0.1,
                  intruder_runs=[dict(name=f"S{s:g}_z{z}".replace(".", "p"),
                                      spec=f"S={s},D=1,M=1,mode=tethered,k=20,x=10,z={z}",
@@ -99,10 +102,21 @@ MODES = {
                  intruder_steps=2000000, intruder_start=30000, voronoi=1000),
 }
 
+# --quick/--medium --angles: a fixed spin-up of 20 time units at the new
+# angle, a fifth of the relaxation time (the flows are not steady; the
+# report says so).
+ANGLES_SPINUP = 200000
+
+
 # ------------------------------------------------------------------ stage 1
 def run_base_flow(args, mode, theta, work):
-    """Chained CG segments at one angle; returns per-segment profiles."""
+    """Chained CG segments at one angle; returns per-segment profiles and
+    the spin-up's verdict (spin_up_until_steady), if it ran one."""
     os.makedirs(work, exist_ok=True)
+    if not args.reuse:  # a fresh run: no part of an earlier one counts
+        for f in os.listdir(work):
+            if f.endswith(".wall") or f == "spinup.txt":
+                os.remove(os.path.join(work, f))
     wall = cached(args, os.path.join(work, "wall_seconds.txt"),
                   lambda: run_base_flow_segments(args, mode, theta, work))
     segs = []
@@ -110,39 +124,132 @@ def run_base_flow(args, mode, theta, work):
         prefix = os.path.join(work, f"seg{k}")
         segs.append(dict(prof=read_csv(prefix + "_profile.csv"), flow=read_csv(prefix + "_flow.csv"),
                          summ=read_summary(prefix + "_summary.txt")))
-    return dict(theta=theta, segments=segs, wall=wall)
+    spin = os.path.join(work, "spinup.txt")
+    return dict(theta=theta, segments=segs, wall=wall, spinup=read_summary(spin) if os.path.exists(spin) else None)
 
 
 def run_base_flow_segments(args, mode, theta, work):
+    """The spin-up (fixed steps, or until steady) and the CG segments, chained
+    by checkpoints. Every part leaves PREFIX.wall when its checkpoint and
+    outputs are written, so an interrupted run continues at the first part
+    not done (the restart is bit-identical, dem/checkpoint.h)."""
     exe = os.path.join(args.build, "dem", "granflow_dem_cg_chute")
     data = os.path.join(args.peers, "chute_settled.data")
     wall = 0.0
     ckpt = None
-    if mode["spinup"] > 0 and abs(theta - 22.0) > 1e-9:
+    sp = mode["spinup"]
+    if isinstance(sp, dict):
+        ckpt, wall = spin_up_until_steady(args, sp, theta, work)
+    elif sp > 0 and abs(theta - 22.0) > 1e-9:
         ckpt = os.path.join(work, "spinup.ckpt")
-        wall += run([exe, data, str(mode["spinup"]), "--theta", str(theta), "--start",
-                     str(mode["spinup"] + 1), "--sample-every", "5000", "--save", ckpt,
-                     "--out", os.path.join(work, "spinup")], work,
-                    os.path.join(work, "spinup.log"), nice=args.nice)
+        wall += resumable(os.path.join(work, "spinup"), lambda: run(
+            [exe, data, str(sp), "--theta", str(theta), "--start", str(sp + 1), "--sample-every", "5000",
+             "--save", ckpt, "--out", os.path.join(work, "spinup")], work,
+            os.path.join(work, "spinup.log"), nice=args.nice))
     for k in range(mode["segments"]):
         prefix = os.path.join(work, f"seg{k}")
         nxt = os.path.join(work, f"seg{k}.ckpt")
-        common = [str(mode["seg_steps"]), "--every", str(mode["cg_every"]), "--dz", str(mode["dz"]),
-                  "--kernel", "heaviside", "--width", "0.5", "--sample-every", "500",
-                  "--save", nxt, "--out", prefix]
-        if ckpt is None:
-            cmd = [exe, data] + common + ["--theta", str(theta), "--start", "0"]
-        else:
+        cmd = [exe, data, str(mode["seg_steps"]), "--every", str(mode["cg_every"]), "--dz", str(mode["dz"]),
+               "--kernel", "heaviside", "--width", "0.5", "--sample-every", "500",
+               "--save", nxt, "--out", prefix, "--theta", str(theta), "--start", "0"]
+        if ckpt is not None:
             # --start counts the system's own steps: CG from the segment's first step.
-            cmd = [exe, data] + common + ["--theta", str(theta), "--restart", ckpt, "--start", "0"]
-        wall += run(cmd, work, prefix + ".log", nice=args.nice)
-        if ckpt is not None and os.path.basename(ckpt).startswith("seg"):
-            os.remove(ckpt)
+            cmd += ["--restart", ckpt]
+        wall += resumable(prefix, lambda: run(cmd, work, prefix + ".log", nice=args.nice))
+        drop(ckpt)
         ckpt = nxt
         log(f"  base flow {theta:g} deg: segment {k + 1}/{mode['segments']} done ({wall:.0f} s)")
-    if ckpt and os.path.exists(ckpt) and not args.keep:
-        os.remove(ckpt)
+    if not args.keep:
+        drop(ckpt)
     return wall
+
+
+def resumable(prefix, fn):
+    """One chained part of a long run: PREFIX.wall holds its wall time once
+    it has finished; then it is not run again."""
+    stamp = prefix + ".wall"
+    if os.path.exists(stamp):
+        with open(stamp) as f:
+            return float(f.read())
+    wall = fn()
+    with open(stamp, "w") as f:
+        f.write(f"{wall}\n")
+    return wall
+
+
+def drop(ckpt):
+    """Removes a chained part's input checkpoint once the part after it stands."""
+    if ckpt is not None and os.path.exists(ckpt):
+        os.remove(ckpt)
+
+
+U_ARREST = 0.02  # <u_x> (d/sqrt(d/g)) below which the flow has stopped
+
+
+def spin_up_until_steady(args, sp, theta, work):
+    """Spin-up at theta in chunks of sp["chunk"] steps until the relaxation
+    of the flowing particles' <u_x> is done. After each chunk (from the
+    third on) u(t) = u_inf + b exp(-(t - t_end)/tau) is fitted to the samples
+    after the first chunk (its fast transients left out); b is the change
+    still to come. Steady: |b| < sp["tol"] |u_inf|. Stopped: the last
+    chunk's <u_x> < U_ARREST. Otherwise it ends after sp["max_chunks"]
+    chunks, unsteady. Returns (the checkpoint the CG continues, wall); the
+    verdict is written to WORK/spinup.txt and the log."""
+    exe = os.path.join(args.build, "dem", "granflow_dem_cg_chute")
+    data = os.path.join(args.peers, "chute_settled.data")
+    wall, ckpt, t, u = 0.0, None, [], []
+    for k in range(sp["max_chunks"]):
+        prefix = os.path.join(work, f"spin{k}")
+        nxt = prefix + ".ckpt"
+        # No CG (it would start after the chunk's last step).
+        cmd = [exe, data, str(sp["chunk"]), "--theta", str(theta), "--start", str(2 ** 62),
+               "--sample-every", "5000", "--save", nxt, "--out", prefix]
+        if ckpt is not None:
+            cmd += ["--restart", ckpt]
+        wall += resumable(prefix, lambda: run(cmd, work, prefix + ".log", nice=args.nice))
+        drop(ckpt)
+        ckpt = nxt
+        f = read_csv(prefix + "_flow.csv")
+        t.append(f["time"])
+        u.append(f["mean_vx"])
+        v = steadiness(t, u, sp["tol"])
+        log(f"  base flow {theta:g} deg: spin-up chunk {k + 1} (t = {float(t[-1][-1]):.0f}): "
+            f"{v['status']}, <u_x> = {v['u']:.4g}, to come {v['b']:+.3g} (tau {v['tau']:.0f})")
+        if v["status"] != "relaxing":
+            break
+    v.update(chunks=k + 1, steps=(k + 1) * sp["chunk"], time=float(t[-1][-1] - t[0][0]), tol=sp["tol"])
+    with open(os.path.join(work, "spinup.txt"), "w") as fo:
+        for key, val in v.items():
+            fo.write(f"{key} {val}\n")
+    return ckpt, wall
+
+
+def steadiness(t, u, tol):
+    """Verdict on a spin-up's <u_x>(t), one array per chunk (see
+    spin_up_until_steady): status steady / stopped / relaxing, the last
+    chunk's mean u, the fitted change still to come b and time constant tau."""
+    u_last = float(np.mean(u[-1]))
+    out = dict(status="relaxing", u=u_last, u_inf=float("nan"), b=float("nan"), tau=float("nan"))
+    if u_last < U_ARREST:
+        out["status"] = "stopped"
+        return out
+    if len(t) < 3:
+        return out
+    tt, ix = np.unique(np.concatenate(t[1:]), return_index=True)
+    uu = np.concatenate(u[1:])[ix]
+    t_end = float(tt[-1])
+    # tau bounded: below a fiftieth of the window the chunks resolve no
+    # relaxation (and exp overflows); at the upper bound the fit is a
+    # straight line, and b the drift it would still make over 2000 units.
+    tau_min = max(2.0, (t_end - float(tt[0])) / 50.0)
+    res = optimize.least_squares(lambda q: q[0] + q[1] * np.exp((t_end - tt) / q[2]) - uu,
+                                 [u_last, 0.5 * float(uu[-1] - uu[0]), 50.0],
+                                 bounds=([-np.inf, -np.inf, tau_min], [np.inf, np.inf, 2000.0]))
+    a, b, tau = (float(x) for x in res.x)
+    out.update(u_inf=a, b=b, tau=tau)
+    if abs(b) < tol * abs(a):
+        out["status"] = "steady"
+    return out
 
 
 def analyse_base_flow(bf):
@@ -186,7 +293,7 @@ def analyse_base_flow(bf):
         for k, v in (("phi", pr["phi"]), ("u_x", ux), ("p", p), ("mszz", -szz), ("I_zz", I_zz),
                      ("ratio", ratio), ("mu_tr", mu_tr)):
             profs[k].append(v)
-    res = dict(theta=bf["theta"], z=z, h=h, bulk=bulk, n=len(segs), wall=bf["wall"])
+    res = dict(theta=bf["theta"], z=z, h=h, bulk=bulk, n=len(segs), wall=bf["wall"], spinup=bf["spinup"])
     res["bulk_ci"] = {k: ci95(v) for k, v in per.items()}
     n = len(segs)
     tq = stats.t.ppf(0.975, n - 1) if n > 1 else float("nan")
@@ -202,6 +309,18 @@ def analyse_base_flow(bf):
     res["steps"] = int(sum(s["summ"]["steps"] for s in segs))
     res["bagnold_shape"] = shape
     return res
+
+
+def spinup_text(b, mode):
+    """The base flow's spin-up for the report: its length and, for a spin-up
+    until steady, the verdict and the fitted change of <u_x> still to come."""
+    v = b["spinup"]
+    if v is None:
+        sp = mode["spinup"]
+        return f"{sp} steps (fixed)" if sp and abs(b["theta"] - 22.0) > 1e-9 else "none"
+    tail = f", {v['b'] / v['u_inf']:+.1%} to come (tau {v['tau']:.0f})" if v["status"] != "stopped" and \
+        math.isfinite(v["b"]) else ""
+    return f"{v['time']:.0f} time units, {v['status']}{tail}"
 
 
 def fit_law(points, n_angles):
@@ -332,11 +451,15 @@ def main():
     mode = dict(MODES[name])
     if args.angles and name != "full":
         mode.update(angles=MODES["full"]["angles"], fit_angles=MODES["full"]["fit_angles"],
-                    spinup=MODES["full"]["spinup"])
+                    spinup=ANGLES_SPINUP)
     mode["scale"] = args.scale
     if args.scale != 1.0:
-        for k in ("seg_steps", "spinup", "intruder_steps", "intruder_start"):
+        for k in ("seg_steps", "intruder_steps", "intruder_start"):
             mode[k] = max(int(mode[k] * args.scale), 0)
+        if isinstance(mode["spinup"], dict):
+            mode["spinup"] = dict(mode["spinup"], chunk=max(int(mode["spinup"]["chunk"] * args.scale), 1000))
+        else:
+            mode["spinup"] = max(int(mode["spinup"] * args.scale), 0)
         mode["seg_steps"] = max(mode["seg_steps"], mode["cg_every"])
         mode["voronoi"] = max(1, min(mode["voronoi"], mode["intruder_steps"] // 10))
     args.nice = args.full or args.medium
@@ -641,6 +764,10 @@ def write_report(out, name, mode, bases, law, cont, dpm_int, c_fit, c_fit_ci, c_
     L.append(f"Written by `benchmarks/validation/run_validation.py --{name}{scale}` on "
              f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}; "
              + (f"total wall time {t_total:.0f} s (DPM stages {t_dpm:.0f} s, run in parallel on 2 cores). "
+                if vcommon.RUNS_DONE[0] > 0 and vcommon.RUNS_REUSED[0] == 0 else
+                f"{vcommon.RUNS_DONE[0]} DPM runs ran in this invocation ({t_total:.0f} s end to end), "
+                f"{vcommon.RUNS_REUSED[0]} were reused from earlier ones (--reuse; the wall time of "
+                "each run below is its own). "
                 if vcommon.RUNS_DONE[0] > 0 else
                 f"DPM runs reused from earlier invocations (--reuse; their wall times below are the "
                 f"original runs'{original_wall(out, name)}), analysis {t_total:.0f} s. ")
@@ -664,15 +791,24 @@ def write_report(out, name, mode, bases, law, cont, dpm_int, c_fit, c_fit_ci, c_
              "I_zz = |du/dz| d / sqrt(-sigma_zz/rho_p) and mu_zz = sigma_xz/(-sigma_zz) are the pair "
              "the continuum simple-shear state uses (tau_xz = mu p, sigma_zz = -p); the DPM's "
              "mu = tau/p with p = -tr(sigma)/3 differs by the normal-stress anisotropy alpha_zz.\n")
+    if isinstance(mode["spinup"], dict):
+        sp = mode["spinup"]
+        L.append(f"Each angle is spun up from the peers' 22-degree state in chunks of {sp['chunk']} steps "
+                 "until the flowing particles' <u_x>(t), fitted after every chunk with u_inf + "
+                 "b exp(-(t - t_end)/tau) (the first chunk left out), has less than "
+                 f"{sp['tol']:.0%} of u_inf still to come (|b| < {sp['tol']} u_inf), or has stopped, or "
+                 f"{sp['max_chunks']} chunks have run (column 'spin-up'); the CG segments follow. "
+                 "In steady uniform flow mu_zz = tan theta (the momentum balance): the two columns "
+                 "test the spin-up.\n")
     L.append("| theta | steps (time) | h | phi | mu_zz = sigma_xz/-sigma_zz | tan theta | mu = tau/p | "
-             "I_zz | I (p) | alpha_zz | Bagnold-fit I | <u_x> drift d<u>/dt | DPM wall |")
-    L.append("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+             "I_zz | I (p) | alpha_zz | Bagnold-fit I | <u_x> drift d<u>/dt | spin-up | DPM wall |")
+    L.append("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for th, b in sorted(bases.items()):
         c = b["bulk_ci"]
         L.append(f"| {th:g} | {b['steps']} ({b['time_units']:.1f}) | {b['h']:.2f} | {fmt(*c['phi'])} | "
                  f"{fmt(*c['ratio'])} | {math.tan(math.radians(th)):.4f} | {fmt(*c['mu_tr'])} | "
                  f"{fmt(*c['I_zz'])} | {fmt(*c['I_p'])} | {fmt(*c['alpha'])} | {fmt(*c['bagnold_I'])} | "
-                 f"{b['accel']:.4f} | {b['wall']:.0f} s |")
+                 f"{b['accel']:.4f} | {spinup_text(b, mode)} | {b['wall']:.0f} s |")
     L.append("")
     L.append(f"Fitted law (fit angles {', '.join(f'{a:g}' for a in mode['fit_angles'])} deg; fitted: "
              f"{law['fitted']}): mu_s = {law['mu_s']:.4f}, dmu = {law['dmu']:.4f}, I0 = {law['I0']:.4f} "
@@ -825,7 +961,7 @@ def write_report(out, name, mode, bases, law, cont, dpm_int, c_fit, c_fit_ci, c_
     L.append("| stage | what | wall |")
     L.append("|---|---|---|")
     for th, b in sorted(bases.items()):
-        spin = f" after {mode['spinup']} of spin-up" if mode["spinup"] > 0 and abs(th - 22.0) > 1e-9 else ""
+        spin = f" after {spinup_text(b, mode)}" if spinup_text(b, mode) != "none" else ""
         L.append(f"| DPM base flow | {th:g} deg, {b['steps']} steps{spin}, 6000 particles + CG | {b['wall']:.0f} s |")
     seen = set()
     for it in dpm_int:
@@ -845,8 +981,9 @@ def write_report(out, name, mode, bases, law, cont, dpm_int, c_fit, c_fit_ci, c_
              "Plate shear (chapter 5: profiles, alpha, lift, the intruder stage on the closed-form plate "
              "flow), free intruders (c_d, the Northwestern model) and the S = 2.4 intruders across "
              "friction, depth and angle (Figs. 2.4c, A.1) are sections 6, 7 and 8 of the --medium and "
-             "--full versions. The full version (`--full`, ~5.5 h wall on two free cores) has not been run "
-             "here; only its code path was smoke-tested (`--full --scale 0.005`).\n")
+             "--full versions."
+             + (" The full version: `--full` (about 9 h wall on two free cores; an interrupted one "
+                "continues with `--full --reuse`).\n" if name != "full" else "\n"))
     text = "\n".join(L)
     with open(os.path.join(out, "report.md"), "w") as f:
         f.write(text)

@@ -19,6 +19,8 @@ synthetic data with known answers (ctest `validation_estimators`, < 2 s):
    and the coverage of the weighted-slope and replica-pair intervals on
    Gaussian data with known 95 % half-widths (test_trend_estimators), and
    of the 8-block interval on correlated series (test_block_ci).
+5. The base flow's spin-up until steady (run_validation.steadiness) on
+   synthetic relaxations with the DPM's noise (test_steadiness).
 """
 import math
 import os
@@ -191,12 +193,63 @@ def test_block_ci():
                                      "correlated series (allowed 89-97 %)")
 
 
+def test_steadiness():
+    """<u_x>(t) = u_inf - A exp(-t/tau) + noise, fed chunk by chunk as
+    run_validation.spin_up_until_steady does: 30-time-unit chunks sampled
+    every 0.5; noise with the 20-26 deg DPM runs' measured rms (0.022) and
+    correlation time (~1 time unit). The 22 -> 26 deg case (u 2.8 -> 8.8,
+    tau = 90, the measured relaxation time): the change still to come falls
+    below 2 % of u_inf at t = 318, so the verdict must come at the end of
+    chunk 11 or 12, with the true remaining change < 3 %, over 10 noise
+    realisations. A flow that keeps accelerating at 0.005 per time unit
+    (the 26 deg steady runs' end rate) is never steady in 25 chunks; a flow
+    steady from the start is steady after the minimum of 3 chunks; one that
+    has stopped is 'stopped'."""
+    from scipy.signal import lfilter
+    from run_validation import steadiness
+    rng = np.random.default_rng(5)
+    dt, chunk, tol = 0.5, 30.0, 0.02
+
+    def verdicts(f, n_chunks, sigma=0.022):
+        a = math.exp(-dt / 1.0)
+        t = np.arange(0.0, n_chunks * chunk + dt / 2, dt)
+        u = f(t) + sigma * lfilter([math.sqrt(1 - a * a)], [1.0, -a], rng.standard_normal(len(t) + 200))[200:]
+        ts, us, out = [], [], []
+        for k in range(n_chunks):
+            m = (t >= k * chunk - 1e-9) & (t <= (k + 1) * chunk + 1e-9)
+            ts.append(t[m])
+            us.append(u[m])
+            out.append(steadiness(ts, us, tol))
+            if out[-1]["status"] != "relaxing":
+                break
+        return out
+
+    u_inf, A, tau = 8.8, 6.0, 90.0
+    stops, worst = [], 0.0
+    for _ in range(10):
+        v = verdicts(lambda t: u_inf - A * np.exp(-t / tau), 25)
+        stops.append(len(v))
+        worst = max(worst, A * math.exp(-len(v) * chunk / tau) / u_inf)
+    expect(all(s in (11, 12) for s in stops) and worst < 0.03,
+           f"relaxation 2.8 -> 8.8, tau 90: steady after chunks {sorted(set(stops))} (expected 11-12), "
+           f"true change still to come {100 * worst:.1f} % (< 3 %)")
+    v = verdicts(lambda t: 8.0 + 0.005 * t, 25)
+    expect(v[-1]["status"] == "relaxing" and len(v) == 25,
+           f"steady acceleration 0.005: {v[-1]['status']} after {len(v)} chunks (expected relaxing after 25)")
+    v = verdicts(lambda t: 2.8 + 0.0 * t, 25)
+    expect(v[-1]["status"] == "steady" and len(v) == 3,
+           f"steady flow: {v[-1]['status']} after {len(v)} chunks (expected steady after 3)")
+    v = verdicts(lambda t: 0.0 * t, 25, sigma=0.001)
+    expect(v[-1]["status"] == "stopped" and len(v) == 1, f"stopped flow: {v[-1]['status']} after {len(v)} chunk(s)")
+
+
 if __name__ == "__main__":
     test_differencing()
     test_alpha()
     test_rise_velocity()
     test_trend_estimators()
     test_block_ci()
+    test_steadiness()
     if FAILS:
         sys.exit(1)
     print("all estimator checks passed")

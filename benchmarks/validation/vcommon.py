@@ -1,15 +1,21 @@
 """Helpers shared by the validation stages (run_validation.py and its
 chapter-5 / free-intruder stages): running a command with a log, CSV
 readers, confidence intervals, the mu(I) law."""
-import csv
 import math
 import os
 import subprocess
+import sys
 import threading
 import time
 
 import numpy as np
 from scipy import stats
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+from granflow_outputs import read_csv, read_summary  # noqa: E402
+
+# Re-exported: the stages read every output through this module.
+READERS = (read_csv, read_summary)
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.abspath(os.path.join(HERE, "..", ".."))
@@ -68,21 +74,6 @@ def run_dpm_chute(args, d, spec, steps, start, voronoi, theta=None):
                   lambda: run(cmd, ROOT, os.path.join(d, "log.txt"), nice=args.nice))
 
 
-def read_csv(path):
-    with open(path) as f:
-        r = csv.reader(f)
-        head = next(r)
-        rows = [row for row in r if row]
-    cols = {}
-    for k, h in enumerate(head):
-        vals = [row[k] for row in rows]
-        try:
-            cols[h] = np.array([float(v) for v in vals])
-        except ValueError:
-            cols[h] = vals
-    return cols
-
-
 def read_intruder_summary(path):
     """The dpm_chute scene's long-format intruders.csv, one dict per
     intruder in id order: id, S, M, z0 and q = {quantity: (mean, ci95,
@@ -95,18 +86,6 @@ def read_intruder_summary(path):
              for j in rows}
         j0 = rows[0]
         out.append(dict(id=i, S=float(m["S"][j0]), M=float(m["M"][j0]), z0=float(m["z0"][j0]), q=q))
-    return out
-
-
-def read_summary(path):
-    out = {}
-    with open(path) as f:
-        for line in f:
-            k, v = line.split()
-            try:
-                out[k] = float(v)
-            except ValueError:
-                out[k] = v
     return out
 
 
@@ -127,11 +106,14 @@ def tofloat(v):
 
 
 RUNS_DONE = [0]  # runs cached() actually ran in this invocation
+RUNS_REUSED = [0]  # and those it took from an earlier one (--reuse)
 
 
 def cached(args, stamp, fn):
     """--reuse: a finished run (its stamp file holds the wall time) is not rerun."""
     if args.reuse and os.path.exists(stamp):
+        with LOCK:
+            RUNS_REUSED[0] += 1
         with open(stamp) as f:
             return float(f.read())
     wall = fn()

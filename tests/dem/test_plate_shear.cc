@@ -6,11 +6,13 @@
 #include "dem/plate_shear.h"
 #include "dem/rough_wall.h"
 #include "dem/binary_io.h"
+#include "dem/power_voronoi.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <random>
+#include <sstream>
 
 using namespace granflow::dem;
 
@@ -234,6 +236,55 @@ TEST(PlateShear, TetheredIntruderIsPlacedAndAccountedFor)
   EXPECT_TRUE(std::isfinite(is.lag) && std::isfinite(is.lag_ci95));
   EXPECT_NEAR(is.lag, is.u_x.mean() - is.u_bulk, 1e-15);
   EXPECT_NEAR(is.weight_z, 9.0, 1e-12);
+}
+
+// The intruder's radical-Voronoi packing (local_packing.h) in the sheared
+// 3D cell: a large intruder (S = 2) sits in a denser cell than the bulk's,
+// phi_p = 1 + (phi - 1) S^c (dissertation Eq. 2.6, c = -1.2, fitted on the
+// chute; ~0.81 at phi ~ 0.57, so phi_p - phi ~ 0.24), and F_b/weight =
+// phi/phi_p per sample.
+TEST(PlateShear, VoronoiPackingAroundATetheredIntruder)
+{
+  if (!power_voronoi_available())
+    GTEST_SKIP() << "built without CGAL";
+  PlateShearParameters q = small_cell(3);
+  q.length_x = q.length_y = 6.0;
+  q.n_particles = 340;
+  q.exclusion_distance = 1.0; // a bulk ring beyond r_p + 1 in the 6 x 6 slab
+  q.intruders.push_back(parse_intruder_spec("S=2,mode=tethered,k=200,z=4.5"));
+  PlateShearCell cell(q);
+  PlateShearRunOptions o;
+  o.settling_steps = 40000;
+  o.shear_steps = 40000;
+  o.start_step = 10000;
+  o.voronoi_interval = 1000;
+  const PlateShearSummary s = run_plate_shear(cell, o);
+  const PlateIntruderSummary &is = s.intruders[0];
+  EXPECT_EQ(is.phi_p.count(), 31u);
+  EXPECT_EQ(is.phi_bulk.count(), 31u);
+  EXPECT_GT(is.phi_bulk.mean(), 0.5);
+  EXPECT_LT(is.phi_bulk.mean(), 0.66);
+  EXPECT_GT(is.phi_p.mean() - is.phi_bulk.mean(), 0.1) << "phi_p " << is.phi_p.mean();
+  const double phi = is.phi_bulk.mean();
+  EXPECT_NEAR(is.phi_p.mean(), 1.0 + (phi - 1.0) * std::pow(2.0, -1.2), 0.03);
+  EXPECT_NEAR(is.buoyancy_over_weight.mean(), phi / is.phi_p.mean(), 0.03 * phi / is.phi_p.mean());
+  std::ostringstream csv;
+  write_plate_intruders(csv, s);
+  EXPECT_NE(csv.str().find(",phi_p,"), std::string::npos);
+  EXPECT_NE(csv.str().find(",F_b_over_weight,"), std::string::npos);
+  // Disks have no 3D cells: refused, with the way out named.
+  PlateShearParameters q2 = small_cell(2);
+  q2.intruders.push_back(parse_intruder_spec("S=2,mode=tethered,k=200,z=4"));
+  PlateShearCell disks(q2);
+  try
+    {
+      PlateShearRun run(disks, o);
+      ADD_FAILURE() << "2D Voronoi accepted";
+    }
+  catch (const std::invalid_argument &e)
+    {
+      EXPECT_NE(std::string(e.what()).find("Voronoi interval of 0"), std::string::npos) << e.what();
+    }
 }
 
 // Checkpoint in the middle of the sampled shear phase and restart: the

@@ -1,4 +1,5 @@
 // Radical (power) Voronoi volumes on lattices with known cells.
+#include "dem/local_packing.h"
 #include "dem/power_voronoi.h"
 
 #include <gtest/gtest.h>
@@ -117,6 +118,49 @@ TEST(PowerVoronoi, RockSaltTwoSizes)
         }
     }
   EXPECT_NEAR(total, n * n * n, 1e-7); // the cells tile the periodic box
+}
+
+TEST(LocalPacking, RockSaltAroundALargeSphere)
+{
+  if (!power_voronoi_available())
+    GTEST_SKIP() << "built without CGAL";
+  // The rock-salt lattice above (cells: 8 r^3 small, 2 - 8 r^3 large),
+  // periodic in x, y only; the large sphere at (2.5, 2.5, 2.5) as the
+  // intruder. phi_p = 0.6080502; the bulk phi over a slab is the ratio of the
+  // counted spheres' volumes to their cells': only the small ones give
+  // pi/6; all in the intruder's layer (18 small, 17 large), or in three
+  // layers (54 small, 53 large) give the closed forms below.
+  const double R = 0.6, rs = 0.4;
+  const int n = 6;
+  std::vector<Vec3> c;
+  std::vector<double> rad;
+  std::size_t self = 0;
+  for (int k = 0; k < n; ++k)
+    for (int j = 0; j < n; ++j)
+      for (int i = 0; i < n; ++i)
+        {
+          if (i == 2 && j == 2 && k == 2)
+            self = c.size();
+          c.push_back({i + 0.5, j + 0.5, k + 0.5});
+          rad.push_back((i + j + k) % 2 == 0 ? R : rs);
+        }
+  ASSERT_EQ(rad[self], R);
+  Domain d;
+  d.lo = {0, 0, 0};
+  d.hi = {n, n, n};
+  d.periodic = {{true, true, false}};
+  const double vs = 4.0 / 3.0 * pi * rs * rs * rs, vl = 4.0 / 3.0 * pi * R * R * R;
+  const double cs = 8.0 * rs * rs * rs, cl = 2.0 - cs;
+  const auto small = [&](std::size_t i) { return rad[i] == rs; };
+  const auto others = [&](std::size_t i) { return i != self; };
+  const LocalPacking a = local_packing(c, rad, d, self, vl, 2.0, 0.5, small);
+  EXPECT_NEAR(a.phi_p, 0.6080502, 1e-6);
+  EXPECT_NEAR(a.phi_bulk, pi / 6.0, 1e-9);
+  const LocalPacking b = local_packing(c, rad, d, self, vl, 2.0, 0.5, others);
+  EXPECT_NEAR(b.phi_bulk, (18 * vs + 17 * vl) / (18 * cs + 17 * cl), 1e-9);
+  const LocalPacking t = local_packing(c, rad, d, self, vl, 2.0, 1.5, others);
+  EXPECT_NEAR(t.phi_bulk, (54 * vs + 53 * vl) / (54 * cs + 53 * cl), 1e-9);
+  EXPECT_NEAR(t.phi_p, a.phi_p, 1e-12);
 }
 
 TEST(PowerVoronoi, RandomPackingTilesThePeriodicBox)

@@ -90,7 +90,7 @@ def main():
     granflow = os.path.join(os.path.abspath(a.build), "granflow")
     out = os.path.abspath(a.out)
     os.makedirs(out, exist_ok=True)
-    dpm_dir, cont_dir = os.path.join(out, "dpm"), os.path.join(out, "continuum")
+    dpm_dir = os.path.join(out, "dpm")
 
     dpm_set = ["--set", "Output/Directory=" + dpm_dir]
     if a.omega:
