@@ -49,7 +49,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 from scipy import optimize, stats
 
-from vcommon import RHO_P, ROOT, cached, ci95, fmt, log, mu_law, read_csv, run, run_scene
+from vcommon import (RHO_P, ROOT, cached, ci95, fmt, log, mu_law, read_csv, run, run_scene,
+                     size_scaling_line)
 
 PLATE_MODES = {
     # medium: 60k settling + 100k shear spin-up + 6 x 50k sampled (30 time
@@ -316,6 +317,17 @@ def analyse_intruder(it, base):
                 wall=it["wall"])
 
 
+def _size_scaling(ints):
+    """F_L,z = A S^n per configuration (vcommon.size_scaling_line)."""
+    L = []
+    for name in CONFIGS:
+        rs = sorted((r for r in ints if r["name"] == name), key=lambda r: r["S"])
+        if len(rs) >= 3:
+            L.append(size_scaling_line(f"F_L,z, {CONFIGS[name]['label']}", [r["S"] for r in rs],
+                                       [r["FL"][0] for r in rs], [r["FL"][1] for r in rs]))
+    return L + [""] if L else L
+
+
 # ------------------------------------------------------------------ model
 def run_model(args, work, bases, ints, plate_law, c_L):
     """The intruder stage on the Appendix-B closed form of each configuration
@@ -444,6 +456,7 @@ def report(out, bases, ints, chute_law, plate_law, fit_name, models=None):
                  f"{r['eta']:.1f} | {r['deta']:.2f} | {fmt(*r['cLz'], 3)} | {fmt(*r['scaled_noB'], 3)} | "
                  f"{fmt(*r['lag'], 3)} | {fmt(*r['cLx_over_cd'], 3)} | {r['wall']:.0f} s |")
     L.append("")
+    L += _size_scaling(ints)
     plot_lift(out, ints)
     L.append("![plate lift](plate_lift.png)\n")
     if models:

@@ -45,9 +45,9 @@ import free_stage
 import plate_stage
 import trend_stage
 import vcommon
-from vcommon import (DEFAULT_LAW, HERE, RHO_P, ROOT, cached, ci95, fmt, log,
-                     mu_law, read_csv, read_intruder_summary, read_summary, run, run_dpm_chute, run_scene,
-                     smooth_slope, widened)
+from vcommon import (DEFAULT_LAW, HERE, RHO_P, ROOT, cached, ci95, fmt, log, mu_law,
+                     read_csv, read_intruder_summary, read_summary, run, run_dpm_chute, run_scene,
+                     size_scaling_line, smooth_slope, widened)
 
 MODES = {
     # quick: one angle, 6 x 8000 steps (4.8 time units) of CG; two S = 2
@@ -954,6 +954,7 @@ def write_report(out, name, mode, bases, law, cont, dpm_int, c_fit, c_fit_ci, c_
              "viscosity-gradient lift does not depend on the rheology in a Bagnold chute "
              "(gdot deta/dz = -phi rho g sin(theta)/2). 'worst batch r1' > 0.3: the intervals are "
              "too narrow (the batch means are still correlated).\n")
+    L += lift_size_scaling(dpm_int)
     plot_intruders(out, dpm_int, model_fit, model_diss, model_row, bases[th0], c_fit, c_L_fit, model_eff)
     L.append("![intruder forces](intruder_forces.png)\n")
     # ---- run times
@@ -994,6 +995,18 @@ def write_report(out, name, mode, bases, law, cont, dpm_int, c_fit, c_fit_ci, c_
             for k, (m, c) in b["bulk_ci"].items():
                 w.writerow([th, k, f"{m:.6g}", f"{c:.3g}", b["n"], f"{b['h']:.3f}", b["steps"]])
     return text
+
+
+def lift_size_scaling(dpm_int):
+    """F_L = A S^n at each height (vcommon.size_scaling_line; fit and check
+    intruders together); the plate cell's section 6 gives its own."""
+    L = []
+    for z0 in sorted(set(it["z0"] for it in dpm_int)):
+        its = sorted((it for it in dpm_int if it["z0"] == z0), key=lambda it: it["S"])
+        if len(set(it["S"] for it in its)) >= 3:
+            L.append(size_scaling_line(f"F_L at z0 = {z0:g}", [it["S"] for it in its],
+                                       [it["q"]["F_L"][0] for it in its], [it["q"]["F_L"][1] for it in its]))
+    return L + [""] if L else L
 
 
 def original_wall(out, name):

@@ -21,6 +21,8 @@ synthetic data with known answers (ctest `validation_estimators`, < 2 s):
    of the 8-block interval on correlated series (test_block_ci).
 5. The base flow's spin-up until steady (run_validation.steadiness) on
    synthetic relaxations with the DPM's noise (test_steadiness).
+6. The lift's size exponent (vcommon.power_law_fit): coverage of its
+   interval on noisy power laws (test_power_law_fit).
 """
 import math
 import os
@@ -243,6 +245,29 @@ def test_steadiness():
     expect(v[-1]["status"] == "stopped" and len(v) == 1, f"stopped flow: {v[-1]['status']} after {len(v)} chunk(s)")
 
 
+def test_power_law_fit():
+    """F_L = A S^n at the chute's S = 1, 1.5, 2, 2.4, 3.2 with Gaussian
+    noise of known 95 % half-widths (30 % of the largest value, as the
+    lift's, so some intervals contain 0): n = 3 (F_L/F_gz constant) and
+    n = 1; the 95 % interval of n must cover the true n in 92-98 % of 1000
+    draws, and chi^2/dof average ~1."""
+    from vcommon import power_law_fit
+    rng = np.random.default_rng(11)
+    S = np.array([1.0, 1.5, 2.0, 2.4, 3.2])
+    for n_true in (3.0, 1.0):
+        y0 = 0.5 * S ** n_true
+        ci = np.full_like(S, 0.3 * y0.max())
+        hits, chi = 0, []
+        for _ in range(1000):
+            y = y0 + rng.standard_normal(len(S)) * ci / 1.96
+            _, n, cn, c2 = power_law_fit(S, y, ci)
+            hits += abs(n - n_true) <= cn
+            chi.append(c2)
+        expect(0.92 <= hits / 1000 <= 0.98 and 0.7 < np.mean(chi) < 1.3,
+               f"power law n = {n_true:g}: interval covers in {hits / 10:.1f} % (92-98), "
+               f"mean chi2/dof {np.mean(chi):.2f}")
+
+
 if __name__ == "__main__":
     test_differencing()
     test_alpha()
@@ -250,6 +275,7 @@ if __name__ == "__main__":
     test_trend_estimators()
     test_block_ci()
     test_steadiness()
+    test_power_law_fit()
     if FAILS:
         sys.exit(1)
     print("all estimator checks passed")

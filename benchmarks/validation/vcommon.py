@@ -9,7 +9,7 @@ import threading
 import time
 
 import numpy as np
-from scipy import stats
+from scipy import optimize, stats
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 from granflow_outputs import read_csv, read_summary  # noqa: E402
@@ -173,3 +173,45 @@ def inverse_law(mu, mu_s, dmu, I0):
     return I0 * (mu - mu_s) / (mu_s + dmu - mu)
 
 
+
+
+def power_law_fit(S, y, ci95):
+    """y = A S^n by weighted least squares (sigma = ci95/1.96, taken as
+    known), the way a lift's size scaling is read off runs at several S:
+    returns (A, n, 95 % half-width of n, chi^2 per degree of freedom; > ~2:
+    the points scatter beyond their intervals or the law is no power law).
+    Fitted on y itself, not log y, so points whose interval contains 0 count
+    with their weight instead of being dropped."""
+    S, y, sig = (np.asarray(v, dtype=float) for v in (S, y, ci95))
+    sig = sig / 1.96
+    ok = np.isfinite(S) & np.isfinite(y) & np.isfinite(sig) & (sig > 0) & (S > 0)
+    S, y, sig = S[ok], y[ok], sig[ok]
+    if len(S) < 3:
+        return float("nan"), float("nan"), float("nan"), float("nan")
+    # Start from the log-space fit of the points that are clearly one-signed.
+    sgn = np.sign(np.sum(y / sig ** 2)) or 1.0
+    good = sgn * y > sig
+    n0 = np.polyfit(np.log(S[good]), np.log(sgn * y[good]), 1)[0] if good.sum() >= 2 else 1.0
+    A0 = float(np.sum(y * S ** n0 / sig ** 2) / np.sum(S ** (2 * n0) / sig ** 2))
+    (A, n), cov = optimize.curve_fit(lambda s, a, b: a * s ** b, S, y, p0=[A0, n0], sigma=sig,
+                                     absolute_sigma=True, maxfev=10000)
+    chi2 = float(np.sum(((y - A * S ** n) / sig) ** 2) / (len(S) - 2))
+    return float(A), float(n), float(1.96 * math.sqrt(cov[1, 1])), chi2
+
+
+CHI2_POWER_LAW = 4.0  # chi^2/dof above which the points are no power law
+
+
+def size_scaling_line(what, S, y, ci95):
+    """One report line on a lift's size scaling F = A S^n (power_law_fit):
+    a viscosity-gradient lift at fixed fields grows as V_p ~ S^3, so a
+    constant c_L means n = 3 and c_L ~ S^(n - 3) otherwise."""
+    _, n, cn, chi2 = power_law_fit(S, y, ci95)
+    Ss = ", ".join(f"{v:g}" for v in S)
+    if not math.isfinite(chi2):
+        return f"- {what}: too few points for a size scaling (S = {Ss})."
+    if chi2 > CHI2_POWER_LAW:
+        return (f"- {what}: no power law in S (chi^2/dof {chi2:.1f} for the best one; S = {Ss}): "
+                "the points change sign or scatter beyond their intervals.")
+    return (f"- {what}: ~ S^n with n = {fmt(n, cn, 3)} (S = {Ss}; chi^2/dof {chi2:.2f}), so "
+            f"c_L ~ S^{n - 3:.2f} (a constant c_L is n = 3).")
