@@ -86,6 +86,8 @@ namespace granflow
     prm.enter_subsection("Output");
     prm.declare_entry("Directory", "output/dpm_chute");
     prm.declare_entry("Flow sample every", "1000", Integer(1));
+    prm.declare_entry("Progress every", "100000", Integer(0),
+                      "Steps between progress lines (step, time, <v_x>, elapsed, ETA); 0: none");
     prm.leave_subsection();
   }
 
@@ -133,6 +135,7 @@ namespace granflow
     prm.enter_subsection("Output");
     const std::string dir = prm.get("Directory");
     s.flow_sample_every   = prm.get_integer("Flow sample every");
+    s.progress_every      = prm.get_integer("Progress every");
     prm.leave_subsection();
     prm.enter_subsection("Coarse graining");
     const bool coarse_graining = prm.get_bool("Enable");

@@ -151,6 +151,17 @@ RunReport run(DemSystem &system, const RunOptions &options)
           if (options.after_checkpoint)
             options.after_checkpoint(system);
         }
+      if (options.progress && options.progress_every > 0 && s % options.progress_every == 0)
+        {
+          const double el =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+          *options.progress << "granflow_dem: step " << system.steps_done() << " (" << s << "/"
+                            << options.n_steps << "), t = " << system.time() << ", <v_x> = "
+                            << report.samples.back().mean_vx << ", " << std::fixed
+                            << std::setprecision(0) << el << " s, ETA "
+                            << el / double(s) * double(options.n_steps - s) << " s"
+                            << std::defaultfloat << std::setprecision(6) << std::endl;
+        }
     }
   const auto t1 = std::chrono::steady_clock::now();
   report.wall_seconds = std::chrono::duration<double>(t1 - t0).count();

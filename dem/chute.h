@@ -94,6 +94,10 @@ struct RunOptions
   std::function<void(BinaryWriter &)> checkpoint_payload;
   /// Called right after each checkpoint (e.g. to rewrite result files).
   std::function<void(const DemSystem &)> after_checkpoint;
+  /// A progress line (step, time, the last sampled <v_x>, elapsed, ETA)
+  /// every this many steps to `progress` (if not null); 0: none.
+  std::uint64_t progress_every = 0;
+  std::ostream *progress = nullptr;
 };
 
 struct RunReport

@@ -107,6 +107,8 @@ ChuteSceneResult run_chute_scene(const ChuteSceneSettings &s, std::ostream *flow
   RunOptions opt;
   opt.n_steps = s.n_steps;
   opt.sample_every = s.flow_sample_every;
+  opt.progress_every = s.progress_every;
+  opt.progress = log;
   if (!s.flow_csv.empty() && root)
     {
       flow_file.open(s.flow_csv);

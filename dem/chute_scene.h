@@ -43,6 +43,8 @@ struct ChuteSceneSettings
   CheckpointOptions checkpoint;
   /// Flow samples (step, <v_x>, KE, ...) every this many steps.
   std::uint64_t flow_sample_every = 1000;
+  /// Progress lines to the log every this many steps (0: none).
+  std::uint64_t progress_every = 0;
   /// Output files; empty: not written (flow samples: to `flow_out` of
   /// run_chute_scene if given). Result files are rewritten atomically at
   /// every checkpoint and at the end.
