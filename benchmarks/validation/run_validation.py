@@ -190,7 +190,7 @@ def spin_up_until_steady(args, sp, theta, work):
     """Spin-up at theta in chunks of sp["chunk"] steps until the relaxation
     of the flowing particles' <u_x> is done. After each chunk (from the
     third on) u(t) = u_inf + b exp(-(t - t_end)/tau) is fitted to the samples
-    after the first chunk (its fast transients left out); b is the change
+    after the first chunk (its fast transients left out); -b is the change
     still to come. Steady: |b| < sp["tol"] |u_inf|. Stopped: the last
     chunk's <u_x> < U_ARREST. Otherwise it ends after sp["max_chunks"]
     chunks, unsteady. Returns (the checkpoint the CG continues, wall); the
@@ -214,7 +214,7 @@ def spin_up_until_steady(args, sp, theta, work):
         u.append(f["mean_vx"])
         v = steadiness(t, u, sp["tol"])
         log(f"  base flow {theta:g} deg: spin-up chunk {k + 1} (t = {float(t[-1][-1]):.0f}): "
-            f"{v['status']}, <u_x> = {v['u']:.4g}, to come {v['b']:+.3g} (tau {v['tau']:.0f})")
+            f"{v['status']}, <u_x> = {v['u']:.4g}, to come {-v['b']:+.3g} (tau {v['tau']:.0f})")
         if v["status"] != "relaxing":
             break
     v.update(chunks=k + 1, steps=(k + 1) * sp["chunk"], time=float(t[-1][-1] - t[0][0]), tol=sp["tol"])
@@ -318,7 +318,7 @@ def spinup_text(b, mode):
     if v is None:
         sp = mode["spinup"]
         return f"{sp} steps (fixed)" if sp and abs(b["theta"] - 22.0) > 1e-9 else "none"
-    tail = f", {v['b'] / v['u_inf']:+.1%} to come (tau {v['tau']:.0f})" if v["status"] != "stopped" and \
+    tail = f", {-v['b'] / v['u_inf']:+.1%} to come (tau {v['tau']:.0f})" if v["status"] != "stopped" and \
         math.isfinite(v["b"]) else ""
     return f"{v['time']:.0f} time units, {v['status']}{tail}"
 
