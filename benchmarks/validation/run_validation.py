@@ -317,6 +317,8 @@ def spinup_text(b, mode):
     v = b["spinup"]
     if v is None:
         sp = mode["spinup"]
+        if isinstance(sp, dict):  # a reused run from before the steady spin-up
+            return "no verdict recorded (an earlier run)"
         return f"{sp} steps (fixed)" if sp and abs(b["theta"] - 22.0) > 1e-9 else "none"
     tail = f", {-v['b'] / v['u_inf']:+.1%} to come (tau {v['tau']:.0f})" if v["status"] != "stopped" and \
         math.isfinite(v["b"]) else ""
