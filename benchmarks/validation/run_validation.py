@@ -124,8 +124,19 @@ def run_base_flow(args, mode, theta, work):
         prefix = os.path.join(work, f"seg{k}")
         segs.append(dict(prof=read_csv(prefix + "_profile.csv"), flow=read_csv(prefix + "_flow.csv"),
                          summ=read_summary(prefix + "_summary.txt")))
-    spin = os.path.join(work, "spinup.txt")
-    return dict(theta=theta, segments=segs, wall=wall, spinup=read_summary(spin) if os.path.exists(spin) else None)
+    return dict(theta=theta, segments=segs, wall=wall, spinup=spinup_record(work))
+
+
+def spinup_record(work):
+    """The spin-up a base flow had: the verdict of a spin-up until steady
+    (spinup.txt), {"status": "fixed", "steps": N} for a fixed one (its
+    summary), None for none."""
+    verdict, fixed = os.path.join(work, "spinup.txt"), os.path.join(work, "spinup_summary.txt")
+    if os.path.exists(verdict):
+        return read_summary(verdict)
+    if os.path.exists(fixed):
+        return dict(status="fixed", steps=int(read_summary(fixed)["steps"]))
+    return None
 
 
 def run_base_flow_segments(args, mode, theta, work):
@@ -311,15 +322,15 @@ def analyse_base_flow(bf):
     return res
 
 
-def spinup_text(b, mode):
-    """The base flow's spin-up for the report: its length and, for a spin-up
-    until steady, the verdict and the fitted change of <u_x> still to come."""
+def spinup_text(b):
+    """The base flow's spin-up for the report (spinup_record): its length
+    and, for a spin-up until steady, the verdict and the fitted change of
+    <u_x> still to come."""
     v = b["spinup"]
     if v is None:
-        sp = mode["spinup"]
-        if isinstance(sp, dict):  # a reused run from before the steady spin-up
-            return "no verdict recorded (an earlier run)"
-        return f"{sp} steps (fixed)" if sp and abs(b["theta"] - 22.0) > 1e-9 else "none"
+        return "none"
+    if v["status"] == "fixed":
+        return f"{v['steps']} steps (fixed)"
     tail = f", {-v['b'] / v['u_inf']:+.1%} to come (tau {v['tau']:.0f})" if v["status"] != "stopped" and \
         math.isfinite(v["b"]) else ""
     return f"{v['time']:.0f} time units, {v['status']}{tail}"
@@ -793,7 +804,7 @@ def write_report(out, name, mode, bases, law, cont, dpm_int, c_fit, c_fit_ci, c_
              "I_zz = |du/dz| d / sqrt(-sigma_zz/rho_p) and mu_zz = sigma_xz/(-sigma_zz) are the pair "
              "the continuum simple-shear state uses (tau_xz = mu p, sigma_zz = -p); the DPM's "
              "mu = tau/p with p = -tr(sigma)/3 differs by the normal-stress anisotropy alpha_zz.\n")
-    if isinstance(mode["spinup"], dict):
+    if any(b["spinup"] and b["spinup"]["status"] != "fixed" for b in bases.values()):
         sp = mode["spinup"]
         L.append(f"Each angle is spun up from the peers' 22-degree state in chunks of {sp['chunk']} steps "
                  "until the flowing particles' <u_x>(t), fitted after every chunk with u_inf + "
@@ -810,7 +821,7 @@ def write_report(out, name, mode, bases, law, cont, dpm_int, c_fit, c_fit_ci, c_
         L.append(f"| {th:g} | {b['steps']} ({b['time_units']:.1f}) | {b['h']:.2f} | {fmt(*c['phi'])} | "
                  f"{fmt(*c['ratio'])} | {math.tan(math.radians(th)):.4f} | {fmt(*c['mu_tr'])} | "
                  f"{fmt(*c['I_zz'])} | {fmt(*c['I_p'])} | {fmt(*c['alpha'])} | {fmt(*c['bagnold_I'])} | "
-                 f"{b['accel']:.4f} | {spinup_text(b, mode)} | {b['wall']:.0f} s |")
+                 f"{b['accel']:.4f} | {spinup_text(b)} | {b['wall']:.0f} s |")
     L.append("")
     L.append(f"Fitted law (fit angles {', '.join(f'{a:g}' for a in mode['fit_angles'])} deg; fitted: "
              f"{law['fitted']}): mu_s = {law['mu_s']:.4f}, dmu = {law['dmu']:.4f}, I0 = {law['I0']:.4f} "
@@ -964,7 +975,7 @@ def write_report(out, name, mode, bases, law, cont, dpm_int, c_fit, c_fit_ci, c_
     L.append("| stage | what | wall |")
     L.append("|---|---|---|")
     for th, b in sorted(bases.items()):
-        spin = f" after {spinup_text(b, mode)}" if spinup_text(b, mode) != "none" else ""
+        spin = f" after {spinup_text(b)}" if spinup_text(b) != "none" else ""
         L.append(f"| DPM base flow | {th:g} deg, {b['steps']} steps{spin}, 6000 particles + CG | {b['wall']:.0f} s |")
     seen = set()
     for it in dpm_int:
