@@ -104,4 +104,11 @@ if(EXISTS ${PROJECT_SOURCE_DIR}/../shared/peers/chute/chute_settled.data)
       --out ${CMAKE_CURRENT_BINARY_DIR}/test_output/validation)
   set_tests_properties(validation_quick PROPERTIES TIMEOUT 900 LABELS validation
     PROCESSORS 2 PASS_REGULAR_EXPRESSION "all validation checks passed")
+  # An interrupted base flow (spin-up until steady + CG segments) continues
+  # at its first unfinished part with identical results, ~10 s.
+  add_test(NAME validation_resume
+    COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/benchmarks/validation/test_resume.py
+      ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR}/../shared/peers/chute)
+  set_tests_properties(validation_resume PROPERTIES TIMEOUT 300 LABELS validation
+    PASS_REGULAR_EXPRESSION "all resume checks passed")
 endif()
