@@ -194,7 +194,7 @@ def drop(ckpt):
         os.remove(ckpt)
 
 
-U_ARREST = 0.02  # <u_x> (d/sqrt(d/g)) below which the flow has stopped
+U_ARREST = 0.02  # <u_x> (units of sqrt(g d_b)) below which the flow has stopped
 
 
 def spin_up_until_steady(args, sp, theta, work):
