@@ -1,5 +1,7 @@
 #include "dpm_chute_scene.h"
 
+#include "cg_parameters.h"
+
 #include "dem/chute_scene.h"
 #include "dem/particle_handler_exchange.h"
 
@@ -59,24 +61,8 @@ namespace granflow
                       "the undisturbed profile");
     prm.declare_entry("Voronoi interval", "1000", Integer(0), "0: no Voronoi phi_p");
     prm.leave_subsection();
-    prm.enter_subsection("Coarse graining");
-    prm.declare_entry("Enable", "false", Bool(),
-                      "Time-averaged CG depth profile (dem/cg_depth_profile.h) into "
-                      "OUTPUT/cg_profile.csv: rho, phi, u, stress (kinetic + contact), p, tau, "
-                      "gdot, I, mu per z");
-    prm.declare_entry("Kernel", "heaviside", Selection("heaviside|gaussian|lucy"),
-                      "CG kernel (dem/coarse_graining.h)");
-    prm.declare_entry("Width", "0.5", Double(0.),
-                      "Kernel width w: Heaviside radius (d_b/2 as the dissertation), Gaussian "
-                      "standard deviation, Lucy half cut-off");
-    prm.declare_entry("Z min", "-1", Double(), "Lowest profile point");
-    prm.declare_entry("Z max", "0", Double(),
-                      "Highest profile point; 0: ceil(highest flowing particle + 3)");
-    prm.declare_entry("Spacing", "0.1", Double(0.), "Distance of the profile points in z");
-    prm.declare_entry("Start step", "0", Integer(0),
-                      "First step (the system's count, a restart's included) averaged");
-    prm.declare_entry("Interval", "50", Integer(1), "Steps between CG snapshots");
-    prm.leave_subsection();
+    declare_coarse_graining_parameters(
+      prm, "First step (the system's count, a restart's included) averaged");
     prm.enter_subsection("Checkpoint");
     prm.declare_entry("File", "checkpoint.bin", Anything(),
                       "Checkpoint file, relative to the output directory; written "
@@ -137,25 +123,9 @@ namespace granflow
     s.flow_sample_every   = prm.get_integer("Flow sample every");
     s.progress_every      = prm.get_integer("Progress every");
     prm.leave_subsection();
-    prm.enter_subsection("Coarse graining");
-    const bool coarse_graining = prm.get_bool("Enable");
-    s.coarse_graining.kernel     = dem::cg::parse_kernel_type(prm.get("Kernel"));
-    s.coarse_graining.width      = prm.get_double("Width");
-    s.coarse_graining.z_lo       = prm.get_double("Z min");
-    s.coarse_graining.z_hi       = prm.get_double("Z max");
-    if (s.coarse_graining.z_hi == 0.)
-      s.coarse_graining.z_hi = std::numeric_limits<double>::quiet_NaN();
-    s.coarse_graining.dz         = prm.get_double("Spacing");
-    s.coarse_graining.start_step = prm.get_integer("Start step");
-    s.coarse_graining.interval   = prm.get_integer("Interval");
-    prm.leave_subsection();
-    if (coarse_graining && !(s.coarse_graining.width > 0.))
-      throw std::invalid_argument("Coarse graining/Width must be positive");
-    if (coarse_graining && !(s.coarse_graining.z_lo < s.coarse_graining.z_hi) &&
-        !std::isnan(s.coarse_graining.z_hi))
-      throw std::invalid_argument("Coarse graining/Z max must exceed Z min (or be 0: automatic)");
-    if (coarse_graining && !(s.coarse_graining.dz > 0.))
-      throw std::invalid_argument("Coarse graining/Spacing must be positive");
+    const CoarseGrainingParameters cgp = read_coarse_graining_parameters(prm);
+    const bool coarse_graining          = cgp.enabled;
+    s.coarse_graining                   = cgp.options;
     prm.enter_subsection("Checkpoint");
     s.checkpoint.every = prm.get_integer("Every");
     if (s.checkpoint.every > 0)

@@ -1,7 +1,9 @@
 #include "dpm_plate_shear_scene.h"
 
+#include "cg_parameters.h"
 #include "dpm_common_parameters.h"
 
+#include "dem/cg_depth_profile.h"
 #include "dem/checkpoint.h"
 #include "dem/particle_handler_exchange.h"
 #include "dem/particle_vtu.h"
@@ -98,6 +100,9 @@ namespace granflow
                       "sample interval; 3D, one rank; 0: none)");
     prm.leave_subsection();
 
+    declare_coarse_graining_parameters(
+      prm, "First shear step averaged (settling steps not counted); a restart averages anew, "
+           "from its first step on");
     prm.enter_subsection("Checkpoint");
     prm.declare_entry("File", "checkpoint.bin", Anything(),
                       "Checkpoint file, relative to the output directory; written atomically, "
@@ -203,6 +208,7 @@ namespace granflow
     o.profile_bin_width = prm.get_double("Profile bin width");
     o.voronoi_interval  = prm.get_integer("Voronoi interval");
     prm.leave_subsection();
+    const CoarseGrainingParameters cgp = read_coarse_graining_parameters(prm);
     prm.enter_subsection("Output");
     const std::string dir        = prm.get("Directory");
     o.progress_every             = prm.get_integer("Progress every");
@@ -223,6 +229,9 @@ namespace granflow
     check(g >= 0.0, "Cell/Gravity must be non-negative (its direction is the Gravity angle)");
     check(o.start_step <= o.shear_steps, "Measurements/Start step exceeds Particles/Steps");
     check(o.profile_bin_width > 0.0, "Measurements/Profile bin width must be positive");
+    check(!cgp.enabled || q.dimension == 3,
+          "Coarse graining/Enable: the CG depth profile needs the 3D cell (Particles/Dimension = "
+          "3; the disks' box is not periodic in y)");
     q.gravity = {g * std::sin(angle), 0.0, -g * std::cos(angle)};
     if (std::fabs(q.gravity.x) < 1e-15 * g)
       q.gravity.x = 0.0;
@@ -266,6 +275,29 @@ namespace granflow
           write_vtu(name.str(), c);
         }
     };
+    // The CG depth profile of the shear steps from Coarse graining/Start
+    // step on, this invocation's only (a restart averages anew), set up at
+    // its first snapshot (the bed settled, intruders inserted); collective.
+    std::unique_ptr<dem::cg::DepthProfile> cg_profile;
+    const std::uint64_t settling = o.settling_steps;
+    auto observe = [&, snapshot, settling](const dem::PlateShearCell &c, std::uint64_t step) {
+      snapshot(c, step);
+      if (!cgp.enabled || step <= settling)
+        return;
+      const std::uint64_t ks = step - settling;
+      if (ks < cgp.options.start_step || ks % cgp.options.interval != 0)
+        return;
+      if (!cg_profile)
+        cg_profile = std::make_unique<dem::cg::DepthProfile>(c.system(), cgp.options);
+      cg_profile->add(c.system());
+    };
+    auto write_cg_profile = [&]() {
+      if (!cg_profile || !root)
+        return;
+      std::ostringstream out;
+      cg_profile->write_csv(out);
+      dem::write_file_atomically(dir + "/cg_profile.csv", out.str());
+    };
     std::ostream *progress = root ? &std::cout : nullptr;
     if (!restart_from.empty())
       {
@@ -277,7 +309,7 @@ namespace granflow
           cell_ptr->distribute(make_exchange);
         if (root)
           ts.open(dir + "/plate_timeseries.csv", std::ios::app);
-        run->attach(root ? &ts : nullptr, progress, snapshot);
+        run->attach(root ? &ts : nullptr, progress, observe);
         if (root)
           std::cout << "plate shear: restarted from " << restart_from << " at step "
                     << run->steps_done() << std::endl;
@@ -293,7 +325,7 @@ namespace granflow
             o.timeseries = &ts;
           }
         o.progress   = progress;
-        o.after_step = snapshot;
+        o.after_step = observe;
         run          = std::make_unique<dem::PlateShearRun>(*cell_ptr, o);
       }
     dem::PlateShearCell &cell = *cell_ptr;
@@ -316,9 +348,13 @@ namespace granflow
         if (root)
           ts.flush();
         if (checkpoint_every > 0)
-          dem::write_plate_checkpoint(dem::checkpoint_path_for(checkpoint_path, cell.system()),
-                                      cell, *run);
+          {
+            dem::write_plate_checkpoint(dem::checkpoint_path_for(checkpoint_path, cell.system()),
+                                        cell, *run);
+            write_cg_profile();
+          }
       }
+    write_cg_profile();
     const dem::PlateShearSummary s = run->summary(cell); // collective
     write_vtu(dir + "/particles_final.vtu", cell);
     if (!root)
@@ -339,7 +375,8 @@ namespace granflow
     dem::print_plate_summary(std::cout, s);
     std::cout << "plate shear: " << n_ranks << " rank(s); results in " << dir
               << "/ (plate_timeseries.csv, profile.csv, summary.csv, "
-              << (s.intruders.empty() ? "" : "intruders.csv, ") << "particles_final.vtu)"
+              << (s.intruders.empty() ? "" : "intruders.csv, ")
+              << (cg_profile ? "cg_profile.csv, " : "") << "particles_final.vtu)"
               << std::endl;
   }
   } // namespace

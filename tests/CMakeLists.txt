@@ -53,6 +53,12 @@ add_test(NAME dpm_plate_shear_scene_runs
     --set "Output/Directory=${CMAKE_CURRENT_BINARY_DIR}/test_output/dpm_plate_shear")
 set_tests_properties(dpm_plate_shear_scene_runs PROPERTIES TIMEOUT 120
   PASS_REGULAR_EXPRESSION "P_top .*P0 = 100")
+# The 3D cell's contact-stress CG against its wall stresses, weight and mass
+# (sigma_xz = tau, -sigma_zz = P_top + weight above, integral of rho = mass).
+add_test(NAME dpm_plate_shear_cg
+  COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/dem/plate_shear_cg.py $<TARGET_FILE:granflow>
+    ${PROJECT_SOURCE_DIR}/scenes/dpm_plate_shear.prm ${CMAKE_CURRENT_BINARY_DIR}/test_output/dpm_plate_shear_cg)
+set_tests_properties(dpm_plate_shear_cg PROPERTIES TIMEOUT 120 PASS_REGULAR_EXPRESSION "PASS")
 foreach(bad "Contact/Restitution=0;Contact/Restitution must be in"
             "Contact/Restitution=1.5;Contact/Restitution must be in"
             "Particles/Density=-1;Particles/Density must be positive"

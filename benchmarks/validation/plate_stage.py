@@ -107,12 +107,15 @@ def run_base(args, pm, name, work):
             steps = pm["spin"] + (k + 1) * pm["seg_steps"]
             extra = [f"Particles/Settling steps={pm['settle']}", f"Particles/Steps={steps}",
                      f"Measurements/Start step={pm['spin']}", "Checkpoint/Every=1000000000",
-                     f"Output/Directory={d}"]
+                     # The contact-stress CG of each segment (a restart averages anew).
+                     "Coarse graining/Enable=true", f"Coarse graining/Start step={pm['spin']}",
+                     "Coarse graining/Spacing=0.25", f"Output/Directory={d}"]
             if k > 0:
                 extra.append(f"Particles/Restart from={ck}")
             wall += run(_cmd(args, _sets(cfg, extra)), ROOT, os.path.join(d, f"seg{k}.log"), nice=args.nice)
             shutil.copy(os.path.join(d, "profile.csv"), os.path.join(d, f"seg{k}_profile.csv"))
             shutil.copy(os.path.join(d, "summary.csv"), os.path.join(d, f"seg{k}_summary.csv"))
+            shutil.copy(os.path.join(d, "cg_profile.csv"), os.path.join(d, f"seg{k}_cg_profile.csv"))
             log(f"  plate {name}: segment {k + 1}/{pm['segments']} done ({wall:.0f} s)")
         if not args.keep and os.path.exists(ck):
             os.remove(ck)
@@ -249,7 +252,31 @@ def analyse_base(b):
     res = dict(name=b["name"], cfg=CONFIGS[b["name"]], z=z, prof=prof, ci=ci, n=n, meta=meta,
                alpha=(1.0 / (xm - 1.0), lo, hi), bulk=bulk_mask(z, dict(fm, **{"I": prof["I"][0]})),
                wall=b["wall"], pm=b["pm"], segs_fields=fs)
+    res["cg"] = _cg_against_balance(b["dir"], z, fs, res["bulk"])
     return res
+
+
+def _cg_against_balance(d, z, fs, bulk):
+    """The segments' contact-stress CG (cg_profile.csv, kinetic + contact
+    stress, Heaviside w = d/2) on the bulk bins against the exact steady
+    balance of the same segment: -sigma_zz / p_balance and sigma_xz /
+    tau_balance (1 in steady state: a test of the CG and of steadiness),
+    alpha_zz = 1 - p/(-sigma_zz) (p = -tr sigma/3; the normal-stress
+    difference the balance cannot see) and the CG phi against the counted
+    one. None for runs without CG profiles."""
+    paths = [os.path.join(d, f"seg{k}_cg_profile.csv") for k in range(len(fs))]
+    if not all(os.path.exists(p) for p in paths):
+        return None
+    per = {k: [] for k in ("szz", "sxz", "alpha", "phi")}
+    for path, f in zip(paths, fs):
+        c = read_csv(path)
+        at = {k: np.interp(z, c["z"], c[k]) for k in ("s_zz", "s_xz", "p", "phi")}
+        m = bulk & np.isfinite(f["p"]) & np.isfinite(f["tau"])
+        per["szz"].append(float(np.mean(-at["s_zz"][m] / f["p"][m])))
+        per["sxz"].append(float(np.mean(np.abs(at["s_xz"][m]) / np.abs(f["tau"][m]))))
+        per["alpha"].append(float(np.mean(1.0 - at["p"][m] / -at["s_zz"][m])))
+        per["phi"].append(float(np.mean(at["phi"][m] / f["phi"][m])))
+    return {k: ci95(v) for k, v in per.items()}
 
 
 def fit_plate_law(res):
@@ -378,11 +405,11 @@ def report(out, bases, ints, chute_law, plate_law, fit_name, models=None):
              f"{pm['settle']} settling steps, {pm['spin']} shear steps of spin-up (not averaged), "
              f"then {pm['segments']} segments of {pm['seg_steps']} steps (checkpoint -> restart; "
              "intervals: Student t over the segment means). Vertical gravity: P0 = 10, V = 2; "
-             "gravity along the flow: P0 = 100, V = 10 (g = 1 both). The scene writes u_x(z), the "
-             "particle counts per bin and the wall stresses, not a contact-stress CG: p(z) and "
-             "tau(z) here are the exact steady momentum balance (wall stress + the weight of the "
-             "bulk above z, from the counts), eta = tau/|gdot|, I = |gdot| d/sqrt(p/rho_p). Bulk: "
-             "2.5 d from both walls and I > 0.005.\n")
+             "gravity along the flow: P0 = 100, V = 10 (g = 1 both). p(z) and tau(z) here are the "
+             "exact steady momentum balance (wall stress + the weight of the bulk above z, from the "
+             "particle counts per bin), eta = tau/|gdot|, I = |gdot| d/sqrt(p/rho_p); the scene's "
+             "contact-stress CG of each segment (below) tests them. Bulk: 2.5 d from both walls "
+             "and I > 0.005.\n")
     L.append("| configuration | H | phi (bulk) | I (bulk range) | P_top | P_base | tau_top | tau_base | "
              "d ln gdot/dz (bulk) | d ln eta/dz (bulk) | x = d ln tau/d ln gdot | alpha measured | "
              "alpha App. B | DPM wall |")
@@ -403,6 +430,20 @@ def report(out, bases, ints, chute_law, plate_law, fit_name, models=None):
                  f"{fmt(*c['dlneta'], 3)} | {fmt(*c['x'], 3)} | {a:.3f} [{lo:.3f}, {hi:.3f}] | {pred} | "
                  f"{b['wall']:.0f} s |")
     L.append("")
+    if all(b["cg"] for b in bases.values()):
+        L.append("Contact-stress CG (`Coarse graining/Enable`, Heaviside w = d/2, kinetic + contact "
+                 "stress, each segment its own average) against the momentum balance over the bulk "
+                 "bins, segment means with 95 % intervals: 1 in steady state for the first two; "
+                 "alpha_zz = 1 - p/(-sigma_zz) is the normal-stress anisotropy (p = -tr sigma/3) that "
+                 "the balance alone cannot see, and which the continuum's p = -sigma_zz ignores.\n")
+        L.append("| configuration | -sigma_zz CG / p balance | sigma_xz CG / tau balance | alpha_zz (CG) | "
+                 "phi CG / phi counted |")
+        L.append("|---|---|---|---|---|")
+        for name, b in bases.items():
+            g = b["cg"]
+            L.append(f"| {b['cfg']['label']} | {fmt(*g['szz'], 3)} | {fmt(*g['sxz'], 3)} | "
+                     f"{fmt(*g['alpha'], 3)} | {fmt(*g['phi'], 3)} |")
+        L.append("")
     L.append(f"Plate mu(I) fitted on the {fit_name} run's bulk points ({plate_law['n']} bins, I in "
              f"[{plate_law['I_range'][0]:.3f}, {plate_law['I_range'][1]:.3f}]): mu_s = {plate_law['mu_s']:.4f}, "
              f"dmu = {plate_law['dmu']:.4f}, I0 = {plate_law['I0']:.4f} (rms {plate_law['rms']:.3g}); "
