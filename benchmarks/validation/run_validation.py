@@ -45,7 +45,7 @@ import free_stage
 import plate_stage
 import trend_stage
 import vcommon
-from vcommon import (DEFAULT_LAW, HERE, RHO_P, ROOT, cached, ci95, fmt, log, mu_law,
+from vcommon import (DEFAULT_LAW, HERE, RHO_P, ROOT, block_ci, cached, ci95, fmt, log, mu_law,
                      read_csv, read_intruder_summary, read_summary, run, run_dpm_chute, run_scene,
                      size_scaling_line, smooth_slope, widened)
 
@@ -390,13 +390,41 @@ def continuum_errors(base, cont):
 
 
 # ------------------------------------------------------------------ stage 2
+# Averaged windows of at least 8 blocks of 4 time units: the intervals of
+# F_c, F_L, the lag and z are then at least the 8-block ones of the time
+# series (vcommon.block_ci, coverage-tested), since the tethered forces stay
+# correlated beyond the scene's ~8-time-unit batches (the full runs: lag-1
+# autocorrelation of F_cz 0.02-0.07 at 10 time units).
+BLOCK_WINDOW = 32.0
+
+
+def widen_to_blocks(d, summaries, start_step):
+    """The larger of the scene's batch-means interval and the block interval
+    for F_c/F_gz, F_L/F_gz, F_L, lag_x and z of each intruder (in place)."""
+    ts = read_csv(os.path.join(d, "intruder_timeseries.csv"))
+    for it in summaries:
+        q = it["q"]
+        sel = (ts["intruder"] == it["id"]) & (ts["step"] >= start_step)
+        Fgz = q["F_gz"][0]
+        blk = {k: block_ci(ts[k][sel]) for k in ("F_cz", "lag_x", "z")}
+        fb = q["F_b"][1] if math.isfinite(q["F_b"][1]) else 0.0
+        want = {"F_c_over_F_gz": blk["F_cz"][1] / Fgz, "F_L_over_F_gz": math.hypot(blk["F_cz"][1], fb) / Fgz,
+                "F_L": math.hypot(blk["F_cz"][1], fb), "lag_x": blk["lag_x"][1], "z": blk["z"][1]}
+        for k, c in want.items():
+            m, c0, r1 = q[k]
+            q[k] = (m, max(c0, c) if math.isfinite(c0) else c, r1)
+
+
 def run_dpm_intruders(args, mode, r, work):
     d = os.path.join(work, r["name"])
     wall = run_dpm_chute(args, d, r["spec"], mode["intruder_steps"], mode["intruder_start"], mode["voronoi"])
     log(f"  DPM intruders {r['name']} done ({wall:.0f} s)")
     prof = read_csv(os.path.join(d, "profile.csv"))
     out = []
-    for k, it in enumerate(read_intruder_summary(os.path.join(d, "intruders.csv"))):
+    summaries = read_intruder_summary(os.path.join(d, "intruders.csv"))
+    if (mode["intruder_steps"] - mode["intruder_start"]) * 1e-4 >= BLOCK_WINDOW:
+        widen_to_blocks(d, summaries, mode["intruder_start"])
+    for k, it in enumerate(summaries):
         out.append(dict(run=r["name"], role=r["roles"][k % len(r["roles"])], S=it["S"], z0=it["z0"], q=it["q"],
                         wall=wall, steps=mode["intruder_steps"], start=mode["intruder_start"], profile=prof))
     return out
@@ -889,7 +917,13 @@ def write_report(out, name, mode, bases, law, cont, dpm_int, c_fit, c_fit_ci, c_
              "Voronoi fraction at the intruder height (dissertation Eq. 2.5); F_L = F_c - F_b; "
              "lag = u_p,x - u_x(z_p). Model: the dissertation decomposition on the continuum base "
              "flow with the fitted mu(I) (`granflow scenes/chute_intruders.prm`, Bagnold chute, "
-             "depth = DPM h, phi = DPM bulk phi), tethered at the same z0 with k_s = 20.\n")
+             "depth = DPM h, phi = DPM bulk phi), tethered at the same z0 with k_s = 20."
+             + (" Intervals of F_c, F_L, lag and z: the larger of the scene's batch-means one and "
+                "the 8-block one of the time series (the window is long enough for blocks of "
+                f"{(mode['intruder_steps'] - mode['intruder_start']) * 1e-4 / 8:.0f} time units; the "
+                "forces stay correlated beyond the batches)."
+                if (mode["intruder_steps"] - mode["intruder_start"]) * 1e-4 >= BLOCK_WINDOW else "")
+             + "\n")
     L.append(f"Calibrated on the FIT intruders: buoyancy exponent c = {c_fit:.3f} ± {c_fit_ci:.3f} "
              f"(dissertation -1.2), lift coefficient c_L = c_Lx = c_Lz = {c_L_fit:.3f} ± {c_L_fit_ci:.3f} "
              "(viscosity-gradient lift, SPEC 5). c_d cannot be calibrated from tethered runs at rest in z: "
