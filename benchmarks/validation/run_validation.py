@@ -124,6 +124,14 @@ def run_base_flow(args, mode, theta, work):
         prefix = os.path.join(work, f"seg{k}")
         segs.append(dict(prof=read_csv(prefix + "_profile.csv"), flow=read_csv(prefix + "_flow.csv"),
                          summ=read_summary(prefix + "_summary.txt")))
+    # Each segment's grid runs from the same z_lo in the same steps up to 3 d
+    # above its own highest particle: a flow that dilates (or thins) ends
+    # them at different heights. Keep the common part (the flow is below it).
+    n = min(len(sg["prof"]["z"]) for sg in segs)
+    for sg in segs:
+        if not np.allclose(sg["prof"]["z"][:n], segs[0]["prof"]["z"][:n]):
+            raise RuntimeError(f"{work}: the CG segments' depth grids differ")
+        sg["prof"] = {k: v[:n] for k, v in sg["prof"].items()}
     return dict(theta=theta, segments=segs, wall=wall, spinup=spinup_record(work))
 
 
@@ -494,6 +502,7 @@ def main():
         mode.update(angles=MODES["full"]["angles"], fit_angles=MODES["full"]["fit_angles"],
                     spinup=ANGLES_SPINUP)
     mode["scale"] = args.scale
+    mode["stages_arg"] = args.stages
     if args.scale != 1.0:
         for k in ("seg_steps", "intruder_steps", "intruder_start"):
             mode[k] = max(int(mode[k] * args.scale), 0)
@@ -800,6 +809,8 @@ def write_report(out, name, mode, bases, law, cont, dpm_int, c_fit, c_fit_ci, c_
     L = []
     L.append(f"# Validation report ({name} version)\n")
     scale = f" --scale {mode['scale']:g}" if mode.get("scale", 1.0) != 1.0 else ""
+    if mode.get("stages_arg"):
+        scale += f" --stages {mode['stages_arg']}"
     if name != "full" and len(mode["angles"]) > 1:
         scale = " --angles" + scale
     L.append(f"Written by `benchmarks/validation/run_validation.py --{name}{scale}` on "
