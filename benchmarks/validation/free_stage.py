@@ -131,17 +131,16 @@ def analyse_dpm(res, fm):
         after = tk >= fm["skip"]
         inside = (zk >= lo) & (zk <= hi)
         in_bulk = bool((after & inside).any())
-        if not in_bulk:
-            # Only in runs too short to reach the bulk (smoke tests): the
-            # whole trajectory after the skip, left out of the c_d fit.
-            log(f"  free intruder {k} of {res['run']['name']} is never in the bulk ({lo:g} <= z <= {hi:g}) "
-                f"after the first {fm['skip']:g} time units: not used for c_d")
         if in_bulk:
             t_begin = tk[after & inside][0]
             gone = (tk > t_begin) & ((zk < lo - EXIT_MARGIN) | (zk > hi + EXIT_MARGIN))
             t_end = tk[gone][0] if gone.any() else tk[-1] + 1.0
             w_sel = (tk >= t_begin) & (tk < t_end)
         else:
+            # Only in runs too short to reach the bulk (smoke tests): the
+            # whole trajectory after the skip, left out of the c_d fit.
+            log(f"  free intruder {k} of {res['run']['name']} is never in the bulk ({lo:g} <= z <= {hi:g}) "
+                f"after the first {fm['skip']:g} time units: not used for c_d")
             w_sel = after
         tw, zw = tk[w_sel], zk[w_sel]
         w, wc = rise_velocity(tw, zw, fm["batches"])

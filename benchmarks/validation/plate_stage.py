@@ -334,7 +334,7 @@ def analyse_intruder(it, base):
     Y = phiB * gd * deta * Vp
     return dict(S=S, name=base["name"], z=q["z"], z0=CONFIGS[base["name"]]["z0"], Fsp=q["F_sp"], Fgz=Fgz,
                 FL=(FL, FL_c), gdot=gd, eta=eta, deta=deta, phi=phi, phiB=phiB, X=X,
-                phiB_measured=(phiB, phiB_c) if measured else None, phiB_eq26=phiB_eq26,
+                phiB_ci=phiB_c, voronoi=measured, phiB_eq26=phiB_eq26,
                 phi_p=q.get("phi_p"), phi_voronoi=q.get("phi_bulk"),
                 cLz=(-FL / X, abs(FL_c / X)), scaled_noB=(-FL / (X / phiB), abs(FL_c / (X / phiB))),
                 lag=(lam, lam_c),
@@ -489,8 +489,8 @@ def report(out, bases, ints, chute_law, plate_law, fit_name, models=None):
              "c_Lz | scaled, no B | lag lambda_x | c_Lx/c_d | DPM wall |")
     L.append("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in sorted(ints, key=lambda r: (r["name"], r["S"])):
-        vor = (f"{fmt(*r['phi_p'], 3)} | {fmt(*r['phi_voronoi'], 3)} | {fmt(*r['phiB_measured'], 3)}"
-               if r["phiB_measured"] else "- | - | -")
+        vor = (f"{fmt(*r['phi_p'], 3)} | {fmt(*r['phi_voronoi'], 3)} | {fmt(r['phiB'], r['phiB_ci'], 3)}"
+               if r["voronoi"] else "- | - | -")
         L.append(f"| {CONFIGS[r['name']]['label']} | {r['S']:g} | {r['z0']:g} | {fmt(*r['z'])} | {vor} | "
                  f"{r['phiB_eq26']:.3f} | "
                  f"{fmt(*r['Fsp'], 3)} | {r['Fgz']:.3g} | {fmt(*r['FL'], 3)} | {r['gdot']:.3f} | "

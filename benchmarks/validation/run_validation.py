@@ -45,8 +45,8 @@ import free_stage
 import plate_stage
 import trend_stage
 import vcommon
-from vcommon import (DEFAULT_LAW, HERE, RHO_P, ROOT, block_ci, cached, ci95, fmt, log, mu_law,
-                     read_csv, read_intruder_summary, read_summary, run, run_dpm_chute, run_scene,
+from vcommon import (DEFAULT_LAW, HERE, RHO_P, ROOT, cached, ci95, fmt, intruder_blocks, log,
+                     mu_law, read_csv, read_intruder_summary, read_summary, run, run_dpm_chute, run_scene,
                      size_scaling_line, smooth_slope, widened)
 
 MODES = {
@@ -406,15 +406,20 @@ def continuum_errors(base, cont):
 BLOCK_WINDOW = 32.0
 
 
+def block_intervals(mode):
+    """Whether the mode's averaged intruder window (time units, dt = 1e-4)
+    is long enough for the block intervals (BLOCK_WINDOW)."""
+    return (mode["intruder_steps"] - mode["intruder_start"]) * 1e-4 >= BLOCK_WINDOW
+
+
 def widen_to_blocks(d, summaries, start_step):
     """The larger of the scene's batch-means interval and the block interval
     for F_c/F_gz, F_L/F_gz, F_L, lag_x and z of each intruder (in place)."""
     ts = read_csv(os.path.join(d, "intruder_timeseries.csv"))
     for it in summaries:
         q = it["q"]
-        sel = (ts["intruder"] == it["id"]) & (ts["step"] >= start_step)
         Fgz = q["F_gz"][0]
-        blk = {k: block_ci(ts[k][sel]) for k in ("F_cz", "lag_x", "z")}
+        blk = intruder_blocks(ts, it["id"], start_step, ("F_cz", "lag_x", "z"))
         fb = q["F_b"][1] if math.isfinite(q["F_b"][1]) else 0.0
         want = {"F_c_over_F_gz": blk["F_cz"][1] / Fgz, "F_L_over_F_gz": math.hypot(blk["F_cz"][1], fb) / Fgz,
                 "F_L": math.hypot(blk["F_cz"][1], fb), "lag_x": blk["lag_x"][1], "z": blk["z"][1]}
@@ -430,7 +435,7 @@ def run_dpm_intruders(args, mode, r, work):
     prof = read_csv(os.path.join(d, "profile.csv"))
     out = []
     summaries = read_intruder_summary(os.path.join(d, "intruders.csv"))
-    if (mode["intruder_steps"] - mode["intruder_start"]) * 1e-4 >= BLOCK_WINDOW:
+    if block_intervals(mode):
         widen_to_blocks(d, summaries, mode["intruder_start"])
     for k, it in enumerate(summaries):
         out.append(dict(run=r["name"], role=r["roles"][k % len(r["roles"])], S=it["S"], z0=it["z0"], q=it["q"],
@@ -478,7 +483,8 @@ def main():
     g.add_argument("--medium", action="store_true",
                    help="quick x 5 steps, S = 1, 1.5, 2, 2.4, 3.2 at z0 = 15 and S = 2, 3.2 at z0 = 23, plate shear, free intruders, S = 2.4 trends (~30 min on 2 cores)")
     g.add_argument("--full", action="store_true",
-                   help="20..26 deg, S = 1..3.2 at two heights, every stage long (~5.5 h on 2 cores)")
+                   help="20..26 deg, S = 1..3.2 at two heights, every stage long (~9 h on 2 cores; "
+                        "rerun with --reuse to continue)")
     ap.add_argument("--check", action="store_true", help="assert the quick tolerances (ctest)")
     ap.add_argument("--angles", action="store_true",
                     help="with --quick or --medium: also the base flow at 20, 21, 23, 24, 25, 26 deg "
@@ -933,7 +939,7 @@ def write_report(out, name, mode, bases, law, cont, dpm_int, c_fit, c_fit_ci, c_
                 "the 8-block one of the time series (the window is long enough for blocks of "
                 f"{(mode['intruder_steps'] - mode['intruder_start']) * 1e-4 / 8:.0f} time units; the "
                 "forces stay correlated beyond the batches)."
-                if (mode["intruder_steps"] - mode["intruder_start"]) * 1e-4 >= BLOCK_WINDOW else "")
+                if block_intervals(mode) else "")
              + "\n")
     L.append(f"Calibrated on the FIT intruders: buoyancy exponent c = {c_fit:.3f} ± {c_fit_ci:.3f} "
              f"(dissertation -1.2), lift coefficient c_L = c_Lx = c_Lz = {c_L_fit:.3f} ± {c_L_fit_ci:.3f} "
@@ -1020,7 +1026,8 @@ def write_report(out, name, mode, bases, law, cont, dpm_int, c_fit, c_fit_ci, c_
     L.append("| stage | what | wall |")
     L.append("|---|---|---|")
     for th, b in sorted(bases.items()):
-        spin = f" after {spinup_text(b)}" if spinup_text(b) != "none" else ""
+        spin = spinup_text(b)
+        spin = f" after {spin}" if spin != "none" else ""
         L.append(f"| DPM base flow | {th:g} deg, {b['steps']} steps{spin}, 6000 particles + CG | {b['wall']:.0f} s |")
     seen = set()
     for it in dpm_int:

@@ -53,7 +53,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from vcommon import block_ci, fmt, log, read_csv, read_intruder_summary, run_dpm_chute, widened
+from vcommon import fmt, intruder_blocks, log, read_csv, read_intruder_summary, run_dpm_chute, widened
 
 
 def _pair(z_a, z_b, M=1):
@@ -139,8 +139,7 @@ def analyse(res, tm):
     for summ in read_intruder_summary(os.path.join(res["dir"], "intruders.csv")):
         i, q = summ["id"], summ["q"]
         Fgz = q["F_gz"][0]
-        sel = (ts["intruder"] == i) & (ts["step"] >= tm["start"] + res["spinup"])
-        blk = {k: block_ci(ts[k][sel]) for k in ("z", "F_cz", "F_nz", "F_tz", "lag_x")}
+        blk = intruder_blocks(ts, i, tm["start"] + res["spinup"], ("z", "F_cz", "F_nz", "F_tz", "lag_x"))
 
         def ratio(k):
             return (blk[k][0] / Fgz, blk[k][1] / Fgz)

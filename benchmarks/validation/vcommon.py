@@ -148,6 +148,13 @@ def block_ci(x, n_blocks=8):
     return float(a.mean()), half, r1
 
 
+def intruder_blocks(ts, intruder, start_step, keys):
+    """block_ci of the columns `keys` of a dpm_chute intruder_timeseries.csv
+    (read_csv) for one intruder from start_step on: {key: (mean, ci95, r1)}."""
+    sel = (ts["intruder"] == intruder) & (ts["step"] >= start_step)
+    return {k: block_ci(ts[k][sel]) for k in keys}
+
+
 def fmt(m, c, digits=4):
     if c is None or not np.isfinite(c):
         return f"{m:.{digits}g}"
@@ -173,13 +180,12 @@ def inverse_law(mu, mu_s, dmu, I0):
     return I0 * (mu - mu_s) / (mu_s + dmu - mu)
 
 
-
-
 def power_law_fit(S, y, ci95):
     """y = A S^n by weighted least squares (sigma = ci95/1.96, taken as
     known), the way a lift's size scaling is read off runs at several S:
-    returns (A, n, 95 % half-width of n, chi^2 per degree of freedom; > ~2:
-    the points scatter beyond their intervals or the law is no power law).
+    returns (A, n, 95 % half-width of n, chi^2 per degree of freedom; above
+    CHI2_POWER_LAW the points scatter beyond their intervals or the law is
+    no power law).
     Fitted on y itself, not log y, so points whose interval contains 0 count
     with their weight instead of being dropped."""
     S, y, sig = (np.asarray(v, dtype=float) for v in (S, y, ci95))
