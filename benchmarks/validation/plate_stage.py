@@ -65,6 +65,10 @@ CONFIGS = {
     "vertical": dict(angle=0.0, P0=10.0, V=2.0, z0=12.0, label="g_x = 0 (vertical gravity)"),
     "horizontal": dict(angle=90.0, P0=100.0, V=10.0, z0=8.0, label="g_z = 0 (gravity along the flow)"),
 }
+BASE_PARTICLES = 800  # scenes/dpm_plate_shear.prm's Particles/Number
+# d_p + skin < L_y/2 (the scene's periodic-image limit): L_y = 7 with 1120
+# particles (the base flow's 800 per 50 d^2) admits S = 3.
+INTRUDER_CELL = dict(L_y=7, particles=1120)
 BIN = 0.5
 VORONOI = 1000  # shear steps between the intruders' Voronoi samples (as the chute's)
 SCENE = os.path.join(ROOT, "scenes", "dpm_plate_shear.prm")
@@ -95,6 +99,15 @@ def scale_mode(pm, scale):
 
 
 # ------------------------------------------------------------------ DPM runs
+def base_work(pm):
+    """A base-flow run's particle-steps (settling, spin-up, the segments)."""
+    return (pm["settle"] + pm["spin"] + pm["segments"] * pm["seg_steps"]) * BASE_PARTICLES
+
+
+def intruder_work(pm):
+    return (pm["settle"] + pm["intr_shear"]) * INTRUDER_CELL["particles"]
+
+
 def run_base(args, pm, name, work):
     cfg = CONFIGS[name]
     d = os.path.join(work, f"plate_{name}")
@@ -121,7 +134,7 @@ def run_base(args, pm, name, work):
             os.remove(ck)
         return wall
 
-    wall = cached(args, os.path.join(d, "wall_seconds.txt"), go)
+    wall = cached(args, os.path.join(d, "wall_seconds.txt"), go, units=base_work(pm))
     return dict(name=name, dir=d, wall=wall, segments=pm["segments"], pm=pm)
 
 
@@ -132,12 +145,12 @@ def run_intruder(args, pm, name, S, work):
     spec = f"S={S},D=1,M=1,mode=tethered,k={pm['k']},z={cfg['z0']}"
     extra = [f"Particles/Settling steps={pm['settle']}", f"Particles/Steps={pm['intr_shear']}",
              f"Measurements/Start step={pm['intr_start']}", f"Intruders/Intruders={spec}",
-             # d_p + skin < L_y/2 (the scene's periodic-image limit): L_y = 7
-             # with 1120 particles (the base flow's 800 per 50 d^2) admits S = 3.
-             "Cell/Length y=7", "Particles/Number=1120", f"Measurements/Voronoi interval={VORONOI}",
+             f"Cell/Length y={INTRUDER_CELL['L_y']}", f"Particles/Number={INTRUDER_CELL['particles']}",
+             f"Measurements/Voronoi interval={VORONOI}",
              "Checkpoint/Every=0", f"Output/Directory={d}"]
     wall = cached(args, os.path.join(d, "wall_seconds.txt"),
-                  lambda: run(_cmd(args, _sets(cfg, extra)), ROOT, os.path.join(d, "log.txt"), nice=args.nice))
+                  lambda: run(_cmd(args, _sets(cfg, extra)), ROOT, os.path.join(d, "log.txt"), nice=args.nice),
+                  units=intruder_work(pm))
     log(f"  plate {name} intruder S = {S:g} done ({wall:.0f} s)")
     return dict(name=name, S=S, dir=d, wall=wall, spec=spec, pm=pm)
 

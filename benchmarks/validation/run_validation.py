@@ -45,9 +45,9 @@ import free_stage
 import plate_stage
 import trend_stage
 import vcommon
-from vcommon import (DEFAULT_LAW, HERE, RHO_P, ROOT, cached, ci95, fmt, intruder_blocks, log,
-                     mu_law, read_csv, read_intruder_summary, read_summary, run, run_dpm_chute, run_scene,
-                     size_scaling_line, smooth_slope, widened)
+from vcommon import (DEFAULT_LAW, HERE, PROGRESS, RHO_P, ROOT, cached, ci95, data_file_particles, fmt,
+                     intruder_blocks, log, mu_law, read_csv, read_intruder_summary, read_summary, resumable,
+                     run, run_dpm_chute, run_scene, size_scaling_line, smooth_slope, widened)
 
 MODES = {
     # quick: one angle, 6 x 8000 steps (4.8 time units) of CG; two S = 2
@@ -154,17 +154,19 @@ def run_base_flow_segments(args, mode, theta, work):
     not done (the restart is bit-identical, dem/checkpoint.h)."""
     exe = os.path.join(args.build, "dem", "granflow_dem_cg_chute")
     data = os.path.join(args.peers, "chute_settled.data")
+    n = data_file_particles(data)
     wall = 0.0
     ckpt = None
     sp = mode["spinup"]
     if isinstance(sp, dict):
         ckpt, wall = spin_up_until_steady(args, sp, theta, work)
+        PROGRESS.replan(mode["segments"] * mode["seg_steps"] * n)
     elif sp > 0 and abs(theta - 22.0) > 1e-9:
         ckpt = os.path.join(work, "spinup.ckpt")
         wall += resumable(os.path.join(work, "spinup"), lambda: run(
             [exe, data, str(sp), "--theta", str(theta), "--start", str(sp + 1), "--sample-every", "5000",
              "--save", ckpt, "--out", os.path.join(work, "spinup")], work,
-            os.path.join(work, "spinup.log"), nice=args.nice))
+            os.path.join(work, "spinup.log"), nice=args.nice), units=sp * n)
     for k in range(mode["segments"]):
         prefix = os.path.join(work, f"seg{k}")
         nxt = os.path.join(work, f"seg{k}.ckpt")
@@ -174,7 +176,8 @@ def run_base_flow_segments(args, mode, theta, work):
         if ckpt is not None:
             # --start counts the system's own steps: CG from the segment's first step.
             cmd += ["--restart", ckpt]
-        wall += resumable(prefix, lambda: run(cmd, work, prefix + ".log", nice=args.nice))
+        wall += resumable(prefix, lambda: run(cmd, work, prefix + ".log", nice=args.nice),
+                          units=mode["seg_steps"] * n)
         drop(ckpt)
         ckpt = nxt
         log(f"  base flow {theta:g} deg: segment {k + 1}/{mode['segments']} done ({wall:.0f} s)")
@@ -183,23 +186,20 @@ def run_base_flow_segments(args, mode, theta, work):
     return wall
 
 
-def resumable(prefix, fn):
-    """One chained part of a long run: PREFIX.wall holds its wall time once
-    it has finished; then it is not run again."""
-    stamp = prefix + ".wall"
-    if os.path.exists(stamp):
-        with open(stamp) as f:
-            return float(f.read())
-    wall = fn()
-    with open(stamp, "w") as f:
-        f.write(f"{wall}\n")
-    return wall
-
-
 def drop(ckpt):
     """Removes a chained part's input checkpoint once the part after it stands."""
     if ckpt is not None and os.path.exists(ckpt):
         os.remove(ckpt)
+
+
+def base_flow_work(mode, theta, n):
+    """The least and the most particle-steps of one base flow (n particles):
+    a spin-up until steady takes 1 .. max_chunks chunks."""
+    sp, seg = mode["spinup"], mode["segments"] * mode["seg_steps"]
+    if isinstance(sp, dict):
+        return (sp["chunk"] + seg) * n, (sp["max_chunks"] * sp["chunk"] + seg) * n
+    fixed = sp if abs(theta - 22.0) > 1e-9 else 0
+    return (fixed + seg) * n, (fixed + seg) * n
 
 
 U_ARREST = 0.02  # <u_x> (units of sqrt(g d_b)) below which the flow has stopped
@@ -216,6 +216,7 @@ def spin_up_until_steady(args, sp, theta, work):
     verdict is written to WORK/spinup.txt and the log."""
     exe = os.path.join(args.build, "dem", "granflow_dem_cg_chute")
     data = os.path.join(args.peers, "chute_settled.data")
+    n = data_file_particles(data)
     wall, ckpt, t, u = 0.0, None, [], []
     for k in range(sp["max_chunks"]):
         prefix = os.path.join(work, f"spin{k}")
@@ -225,7 +226,8 @@ def spin_up_until_steady(args, sp, theta, work):
                "--sample-every", "5000", "--save", nxt, "--out", prefix]
         if ckpt is not None:
             cmd += ["--restart", ckpt]
-        wall += resumable(prefix, lambda: run(cmd, work, prefix + ".log", nice=args.nice))
+        wall += resumable(prefix, lambda: run(cmd, work, prefix + ".log", nice=args.nice),
+                          units=sp["chunk"] * n)
         drop(ckpt)
         ckpt = nxt
         f = read_csv(prefix + "_flow.csv")
@@ -545,22 +547,34 @@ def main():
     log(f"validation ({name}): DPM base flow at {mode['angles']} deg, "
         f"{len(mode['intruder_runs'])} DPM intruder run(s), stages {sorted(stages)}, {args.jobs} in parallel")
 
-    # Stages 1 and 2 (the DPM) in parallel.
+    # Stages 1 and 2 (the DPM) in parallel; every job planned with its work
+    # for the progress lines (vcommon.Progress).
+    n = data_file_particles(os.path.join(args.peers, "chute_settled.data"))
     with ThreadPoolExecutor(max_workers=args.jobs) as pool:
-        bf_f = {th: pool.submit(run_base_flow, args, mode, th, os.path.join(work, f"base_{th:g}"))
+        def submit(key, work_range, fn, *a):
+            PROGRESS.plan(key, *work_range)
+            return pool.submit(PROGRESS.run, key, fn, *a)
+
+        bf_f = {th: submit(f"base {th:g}", base_flow_work(mode, th, n), run_base_flow, args, mode, th,
+                           os.path.join(work, f"base_{th:g}"))
                 for th in mode["angles"]}
-        in_f = [pool.submit(run_dpm_intruders, args, mode, r, os.path.join(work, "intruders"))
+        in_f = [submit(r["name"], (mode["intruder_steps"] * n,), run_dpm_intruders, args, mode, r,
+                       os.path.join(work, "intruders"))
                 for r in mode["intruder_runs"]]
         # Chapter-5 plate shear and free intruders (medium, full): after the
         # chute runs in the queue, longest first.
-        tr_f = [pool.submit(trend_stage.run_dpm, args, tmode, r, os.path.join(work, "trends"))
+        tr_f = [submit("trend " + r["name"], (trend_stage.run_steps(tmode, r) * n,), trend_stage.run_dpm,
+                       args, tmode, r, os.path.join(work, "trends"))
                 for r in tmode["runs"]] if "trends" in stages else []
-        fr_f = [pool.submit(free_stage.run_dpm, args, fmode, r, os.path.join(work, "free"))
+        fr_f = [submit("free " + r["name"], (fmode["steps"] * n,), free_stage.run_dpm, args, fmode, r,
+                       os.path.join(work, "free"))
                 for r in fmode["runs"]] if "free" in stages else []
-        pb_f = {n: pool.submit(plate_stage.run_base, args, pmode, n, os.path.join(work, "plate"))
-                for n in plate_stage.CONFIGS} if "plate" in stages else {}
-        pi_f = [pool.submit(plate_stage.run_intruder, args, pmode, n, S, os.path.join(work, "plate"))
-                for n in plate_stage.CONFIGS for S in pmode["S"]] if "plate" in stages else []
+        pb_f = {c: submit("plate " + c, (plate_stage.base_work(pmode),), plate_stage.run_base, args, pmode, c,
+                          os.path.join(work, "plate"))
+                for c in plate_stage.CONFIGS} if "plate" in stages else {}
+        pi_f = [submit(f"plate {c} S {S:g}", (plate_stage.intruder_work(pmode),), plate_stage.run_intruder,
+                       args, pmode, c, S, os.path.join(work, "plate"))
+                for c in plate_stage.CONFIGS for S in pmode["S"]] if "plate" in stages else []
         bases = {th: analyse_base_flow(f.result()) for th, f in bf_f.items()}
         dpm_int = [it for f in in_f for it in f.result()]
         free_dpm = [it for f in fr_f for it in free_stage.analyse_dpm(f.result(), fmode)]
@@ -577,23 +591,34 @@ def main():
 
     # Stage 3: the continuum chute per angle (default law, fitted law, and
     # the fitted law at the DPM's own stress-ratio angle).
-    cont = {}
+    # A law with mu_s + dmu <= tan theta has no steady chute flow at theta
+    # (the continuum refuses it); such a pair is listed, not solved.
+    cont, no_steady = {}, []
     for th, b in bases.items():
         phi = b["bulk_ci"]["phi"][0]
         th_eff = math.degrees(math.atan(b["bulk_ci"]["ratio"][0]))
-        cont[th] = {
-            "default law": run_continuum_chute(args, work, th, b["h"], phi, DEFAULT_LAW, f"cont_{th:g}_default"),
-            "fitted law": run_continuum_chute(args, work, th, b["h"], phi, law, f"cont_{th:g}_fitted"),
-        }
+        cases = [("default law", th, DEFAULT_LAW, f"cont_{th:g}_default"),
+                 ("fitted law", th, law, f"cont_{th:g}_fitted")]
         if th_eff > math.degrees(math.atan(law["mu_s"])) + 0.05:
-            cont[th]["fitted law, DPM stress angle"] = run_continuum_chute(
-                args, work, th_eff, b["h"], phi, law, f"cont_{th:g}_fitted_eff")
-            cont[th]["fitted law, DPM stress angle"]["theta"] = th_eff
-        for c in cont[th].values():
+            cases.append(("fitted law, DPM stress angle", th_eff, law, f"cont_{th:g}_fitted_eff"))
+        cont[th] = {}
+        for key, angle, lw, tag in cases:
+            if math.tan(math.radians(angle)) >= lw["mu_s"] + lw["dmu"]:
+                no_steady.append((th, key, angle, lw["mu_s"] + lw["dmu"]))
+                continue
+            c = run_continuum_chute(args, work, angle, b["h"], phi, lw, tag)
             c["err"] = continuum_errors(b, c)
+            cont[th][key] = c
+    for th, key, angle, mu2 in no_steady:
+        log(f"  continuum chute {th:g} deg, {key}: none (tan {angle:.2f} deg = "
+            f"{math.tan(math.radians(angle)):.4f} >= mu_s + dmu = {mu2:.4f}: no steady flow)")
 
     # Stage 4: intruder model on the continuum base flow (22 deg).
     th0 = 22.0 if 22.0 in bases else mode["angles"][0]
+    if "fitted law" not in cont[th0]:
+        sys.exit(f"run_validation: the fitted law (mu_s + dmu = {law['mu_s'] + law['dmu']:.4f}) has no steady "
+                 f"chute flow at {th0:g} deg, where the intruder model runs: the base flows are too short "
+                 "or too unsteady for a fit")
     b0 = bases[th0]
     phi0 = b0["bulk_ci"]["phi"][0]
     fit_set = [it for it in dpm_int if it["role"] == "fit"]
@@ -654,7 +679,8 @@ def main():
 
     t_total = time.time() - t_start
     report = write_report(out, name, mode, bases, law, cont, dpm_int, c_fit, c_fit_ci, c_L_fit,
-                          c_L_fit_ci, model_fit, model_diss, model_row, th0, t_dpm, t_total, model_eff)
+                          c_L_fit_ci, model_fit, model_diss, model_row, th0, t_dpm, t_total, model_eff,
+                          no_steady)
     if not args.keep:
         for th in mode["angles"]:
             for f in os.listdir(os.path.join(work, f"base_{th:g}")):
@@ -810,7 +836,7 @@ def check(report, bases, cont, dpm_int, th0, model_row, model_diss, lines):
 
 # ------------------------------------------------------------------ report
 def write_report(out, name, mode, bases, law, cont, dpm_int, c_fit, c_fit_ci, c_L_fit, c_L_fit_ci,
-                 model_fit, model_diss, model_row, th0, t_dpm, t_total, model_eff):
+                 model_fit, model_diss, model_row, th0, t_dpm, t_total, model_eff, no_steady=()):
     os.makedirs(out, exist_ok=True)
     L = []
     L.append(f"# Validation report ({name} version)\n")
@@ -890,6 +916,9 @@ def write_report(out, name, mode, bases, law, cont, dpm_int, c_fit, c_fit_ci, c_
             L.append(f"| {th:g} | {k} | {c['theta']:.3f} | {e['u_x'][0]:.3f} | {e['u_x'][1]:.3f} | "
                      f"{e['u_x_mid_ratio']:.3f} | {e['p'][0]:.4f} | {c['wall']:.1f} s | "
                      f"{bases[th]['wall']:.0f} s | {bases[th]['wall'] / c['wall']:.0f}x |")
+    for th, k, angle, mu2 in no_steady:
+        L.append(f"| {th:g} | {k} | {angle:.3f} | none: tan theta = {math.tan(math.radians(angle)):.4f} "
+                 f">= mu_s + dmu = {mu2:.4f}, no steady flow | | | | | {bases[th]['wall']:.0f} s | |")
     L.append("")
     # Base-flow check run: the undisturbed bulk profile of the DPM intruder
     # run (binned u_x, particles near the intruders excluded; its own batch

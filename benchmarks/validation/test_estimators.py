@@ -268,7 +268,41 @@ def test_power_law_fit():
                f"mean chi2/dof {np.mean(chi):.2f}")
 
 
+def test_progress():
+    """The --full progress lines' bookkeeping (vcommon.Progress): the ETA is
+    the remaining planned work at the rate of the parts run in this
+    invocation; reused parts count as done but not in the rate; a spin-up's
+    end collapses its range."""
+    from vcommon import Progress
+    p = Progress()
+    p.report = lambda force=False: None  # its lines would show the test's clock
+    p.plan("spin", 10, 30)  # a base flow: 10 .. 30 units
+    p.plan("run", 20)
+    seen = {}
+
+    def spin_job():
+        p.t0 = 1000.0  # the clock of the test: the first job started at t = 1000
+        p.part(5, fresh=False)  # a reused chunk
+        p.part(5, fresh=True)
+        seen["mid"] = p.state(now=1100.0)  # rate 5 / 100 s
+        p.replan(4)  # steady: only 4 units of segments left
+
+    p.run("spin", spin_job)
+    done, lo, hi, reused, eta_lo, eta_hi = seen["mid"]
+    expect(done == 10 and reused == 5 and lo == 20 and hi == 40 and abs(eta_lo - 400) < 1e-9
+           and abs(eta_hi - 800) < 1e-9,
+           f"progress mid-job: done {done}, reused {reused}, remaining {lo}-{hi}, ETA {eta_lo:.0f}-{eta_hi:.0f} s "
+           "(10, 5, 20-40, 400-800)")
+    # The job returned after replan(4) without the 4 units: ending it drops them.
+    done, lo, hi, reused, eta_lo, eta_hi = p.state(now=1100.0)
+    expect(lo == hi == 20 and abs(eta_lo - 400) < 1e-9,
+           f"progress after the job: remaining {lo}-{hi} (20), ETA {eta_lo:.0f} s (400)")
+    p.part(7, fresh=True)  # outside any job (an operator script): ignored
+    expect(p.state(now=1100.0)[0] == 10, "progress: a part outside a job is not counted")
+
+
 if __name__ == "__main__":
+    test_progress()
     test_differencing()
     test_alpha()
     test_rise_velocity()

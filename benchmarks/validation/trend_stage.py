@@ -109,6 +109,11 @@ def _spinup(tm, r):
     return tm["spinup"] if abs(r["theta"] - 22.0) > 1e-9 else 0
 
 
+def run_steps(tm, r):
+    """A run's DPM steps: its spin-up and the averaged run."""
+    return tm["steps"] + _spinup(tm, r)
+
+
 def run_dpm(args, tm, r, work):
     spin = _spinup(tm, r)
     d = os.path.join(work, r["name"])
@@ -182,6 +187,12 @@ def run_models(args, work, ints, run_model, law, base_of, c_fit, c_L_fit):
         pts = sorted(set(it["z0"] for it in ints if it["theta"] == theta))
         specs = [dict(S=2.4, z0=z) for z in pts]
         tag = f"trend_model_{theta:g}"
+        if math.tan(math.radians(theta)) >= law["mu_s"] + law["dmu"]:
+            # No steady chute flow under this law: no model values (NaN).
+            log(f"  trend model {theta:g} deg: none (tan theta >= mu_s + dmu = {law['mu_s'] + law['dmu']:.4f})")
+            none = dict(S=2.4, z=float("nan"), Fc=float("nan"), lag=float("nan"), Fs=float("nan"), FL=float("nan"))
+            out.update({(theta, z): (none, none) for z in pts})
+            continue
         fit = run_model(args, work, tag + "_fit", specs, theta, h, phi, law, c_fit, c_L_fit)
         diss = run_model(args, work, tag + "_diss", specs, theta, h, phi, law, -1.2, "saffman_fit")
         for z in pts:

@@ -70,8 +70,9 @@ def run_dpm_chute(args, d, spec, steps, start, voronoi, theta=None):
            "--set", "Checkpoint/Every=0", "--set", f"Output/Directory={d}"]
     if theta is not None:
         cmd += ["--set", f"Chute/Inclination={theta}"]
+    n = data_file_particles(os.path.join(args.peers, "chute_settled.data"))
     return cached(args, os.path.join(d, "wall_seconds.txt"),
-                  lambda: run(cmd, ROOT, os.path.join(d, "log.txt"), nice=args.nice))
+                  lambda: run(cmd, ROOT, os.path.join(d, "log.txt"), nice=args.nice), units=steps * n)
 
 
 def read_intruder_summary(path):
@@ -109,19 +110,145 @@ RUNS_DONE = [0]  # runs cached() actually ran in this invocation
 RUNS_REUSED = [0]  # and those it took from an earlier one (--reuse)
 
 
-def cached(args, stamp, fn):
-    """--reuse: a finished run (its stamp file holds the wall time) is not rerun."""
+def cached(args, stamp, fn, units=0.0):
+    """--reuse: a finished run (its stamp file holds the wall time) is not
+    rerun. units: its DPM work in particle-steps (PROGRESS), 0: counted by
+    its parts."""
     if args.reuse and os.path.exists(stamp):
         with LOCK:
             RUNS_REUSED[0] += 1
         with open(stamp) as f:
-            return float(f.read())
+            wall = float(f.read())
+        PROGRESS.part(units, fresh=False)
+        return wall
     wall = fn()
     with LOCK:
         RUNS_DONE[0] += 1
     with open(stamp, "w") as f:
         f.write(f"{wall}\n")
+    PROGRESS.part(units, fresh=True)
     return wall
+
+
+def resumable(prefix, fn, units=0.0):
+    """One chained part of a long run: PREFIX.wall holds its wall time once
+    it has finished; then it is not run again. units: as cached()."""
+    stamp = prefix + ".wall"
+    if os.path.exists(stamp):
+        with open(stamp) as f:
+            wall = float(f.read())
+        PROGRESS.part(units, fresh=False)
+        return wall
+    wall = fn()
+    with open(stamp, "w") as f:
+        f.write(f"{wall}\n")
+    PROGRESS.part(units, fresh=True)
+    return wall
+
+
+def data_file_particles(path):
+    """The particle count in a LAMMPS data file's header ('N atoms')."""
+    with open(path) as f:
+        for line in f:
+            w = line.split()
+            if len(w) == 2 and w[1] == "atoms":
+                return int(w[0])
+    raise RuntimeError(f"{path}: no 'N atoms' line")
+
+
+class Progress:
+    """The DPM work of one invocation in particle-steps, for the progress
+    lines of a long (--full) run. Every job (one pool task: a base flow, an
+    intruder run, ...) is planned with the least and the most work it can
+    take (a spin-up until steady runs 3 to max_chunks chunks, so the ETA is
+    a range); its parts report their work as they finish, from the thread
+    that runs the job. The rate is that of the parts run in this invocation
+    (reused ones cost nothing), over the wall time since the first job
+    started; parts still running are not counted, so the first ETAs are
+    high."""
+
+    EVERY = 300.0  # seconds between the lines printed as parts finish
+
+    def __init__(self):
+        self.jobs = {}
+        self.local = threading.local()
+        self.t0 = None
+        self.fresh = 0.0
+        self.last = 0.0
+
+    def plan(self, key, lo, hi=None):
+        with LOCK:
+            self.jobs[key] = dict(lo=float(lo), hi=float(lo if hi is None else hi), done=0.0, reused=0.0)
+
+    def run(self, key, fn, *a):
+        """Runs fn(*a) as job key (a pool task); ends it when fn returns."""
+        with LOCK:
+            if self.t0 is None:
+                self.t0 = time.time()
+        self.local.key = key
+        try:
+            return fn(*a)
+        finally:
+            self.local.key = None
+            self.replan(0.0, key)
+            self.report(force=True)
+
+    def part(self, units, fresh):
+        key = getattr(self.local, "key", None)
+        if key is None or key not in self.jobs or units <= 0:
+            return
+        with LOCK:
+            j = self.jobs[key]
+            j["done"] += units
+            if fresh:
+                self.fresh += units
+            else:
+                j["reused"] += units
+        self.report()
+
+    def replan(self, remaining, key=None):
+        """The job's remaining work is now known exactly (a spin-up's end)."""
+        key = key if key is not None else getattr(self.local, "key", None)
+        if key in self.jobs:
+            with LOCK:
+                j = self.jobs[key]
+                j["lo"] = j["hi"] = j["done"] + remaining
+
+    def state(self, now=None):
+        """(done, remaining lo, remaining hi, reused, ETA lo, ETA hi) in
+        particle-steps and seconds (ETA NaN before a fresh part)."""
+        with LOCK:
+            done = sum(j["done"] for j in self.jobs.values())
+            reused = sum(j["reused"] for j in self.jobs.values())
+            rem_lo = sum(max(j["lo"] - j["done"], 0.0) for j in self.jobs.values())
+            rem_hi = sum(max(j["hi"] - j["done"], 0.0) for j in self.jobs.values())
+            fresh, t0 = self.fresh, self.t0
+        el = (now if now is not None else time.time()) - t0 if t0 is not None else 0.0
+        rate = fresh / el if fresh > 0 and el > 0 else float("nan")
+        return done, rem_lo, rem_hi, reused, rem_lo / rate, rem_hi / rate
+
+    def report(self, force=False):
+        if not self.jobs or self.t0 is None:
+            return
+        now = time.time()
+        if not force and now - self.last < self.EVERY:
+            return
+        self.last = now
+        done, rem_lo, rem_hi, reused, eta_lo, eta_hi = self.state(now)
+        share = f"{100 * done / (done + rem_hi):.0f}" if done + rem_hi > 0 else "100"
+        if rem_lo < rem_hi:
+            share = f"{100 * done / (done + rem_hi):.0f}-{100 * done / (done + rem_lo):.0f}"
+        eta = "n/a (no part run in this invocation yet)" if not math.isfinite(eta_hi) else (
+            _hours(eta_hi) if eta_lo >= eta_hi * 0.95 else f"{_hours(eta_lo)} to {_hours(eta_hi)}")
+        log(f"  progress: {share} % of the DPM work done ({done:.3g} particle-steps, "
+            f"{reused:.3g} of them reused), {_hours(now - self.t0)} elapsed, ETA {eta}")
+
+
+def _hours(s):
+    return f"{s / 3600:.1f} h" if s >= 5400 else f"{s / 60:.0f} min"
+
+
+PROGRESS = Progress()
 
 
 def ci95(samples):
