@@ -332,6 +332,12 @@ def analyse_base_flow(bf):
     return res
 
 
+def arrested(b):
+    """A base flow that has stopped: its spin-up said so, or the bulk's
+    <u(h/2)> is below U_ARREST."""
+    return (b["spinup"] or {}).get("status") == "stopped" or b["bulk_ci"]["u_mid"][0] < U_ARREST
+
+
 def spinup_text(b):
     """The base flow's spin-up for the report (spinup_record): its length
     and, for a spin-up until steady, the verdict and the fitted change of
@@ -583,10 +589,15 @@ def main():
         plate_runs = [f.result() for f in pi_f]
     t_dpm = time.time() - t_start
 
-    # mu(I) fitted on the fit angles' bulk points.
-    fit_points = [(bases[th]["bulk_ci"]["I_zz"][0], bases[th]["bulk_ci"]["ratio"][0])
-                  for th in mode["fit_angles"]]
-    law = fit_law(fit_points, len(mode["fit_angles"]))
+    # mu(I) fitted on the fit angles' bulk points. A base flow that has
+    # stopped (h_stop(theta) above its depth) is a static pile, not a point
+    # of the flowing branch: it is left out of the fit and reported.
+    flowing = [th for th in mode["fit_angles"] if not arrested(bases[th])]
+    fit_points = [(bases[th]["bulk_ci"]["I_zz"][0], bases[th]["bulk_ci"]["ratio"][0]) for th in flowing]
+    law = fit_law(fit_points, len(flowing))
+    law["arrested"] = [th for th in mode["fit_angles"] if th not in flowing]
+    if law["arrested"]:
+        log(f"  base flows stopped at {law['arrested']} deg: not in the mu(I) fit")
     log(f"  fitted mu(I): mu_s = {law['mu_s']:.4f}, dmu = {law['dmu']:.4f}, I0 = {law['I0']:.4f}")
 
     # Stage 3: the continuum chute per angle (default law, fitted law, and
@@ -894,7 +905,9 @@ def write_report(out, name, mode, bases, law, cont, dpm_int, c_fit, c_fit_ci, c_
                  f"{fmt(*c['I_zz'])} | {fmt(*c['I_p'])} | {fmt(*c['alpha'])} | {fmt(*c['bagnold_I'])} | "
                  f"{b['accel']:.4f} | {spinup_text(b)} | {b['wall']:.0f} s |")
     L.append("")
-    L.append(f"Fitted law (fit angles {', '.join(f'{a:g}' for a in mode['fit_angles'])} deg; fitted: "
+    stopped = (f", {', '.join(f'{a:g}' for a in law['arrested'])} deg left out: the flow stopped"
+               if law.get("arrested") else "")
+    L.append(f"Fitted law (fit angles {', '.join(f'{a:g}' for a in mode['fit_angles'])} deg{stopped}; fitted: "
              f"{law['fitted']}): mu_s = {law['mu_s']:.4f}, dmu = {law['dmu']:.4f}, I0 = {law['I0']:.4f} "
              f"(default chute law: mu_s = {DEFAULT_LAW['mu_s']}, dmu = {DEFAULT_LAW['dmu']}, "
              f"I0 = {DEFAULT_LAW['I0']}).\n")

@@ -245,6 +245,16 @@ def test_steadiness():
     expect(v[-1]["status"] == "stopped" and len(v) == 1, f"stopped flow: {v[-1]['status']} after {len(v)} chunk(s)")
 
 
+def test_arrested():
+    """A stopped base flow is left out of the mu(I) fit (run_validation.arrested)."""
+    from run_validation import arrested
+    flow = dict(spinup=dict(status="steady"), bulk_ci=dict(u_mid=(2.0, 0.1)))
+    expect(not arrested(flow), "a steady flowing base flow is not arrested")
+    expect(arrested(dict(flow, spinup=dict(status="stopped"))), "a spin-up that stopped is arrested")
+    expect(arrested(dict(spinup=None, bulk_ci=dict(u_mid=(0.005, 0.01)))),
+           "a base flow with <u(h/2)> = 0.005 (fixed spin-up) is arrested")
+
+
 def test_power_law_fit():
     """F_L = A S^n at the chute's S = 1, 1.5, 2, 2.4, 3.2 with Gaussian
     noise of known 95 % half-widths (30 % of the largest value, as the
@@ -310,6 +320,7 @@ if __name__ == "__main__":
     test_block_ci()
     test_steadiness()
     test_power_law_fit()
+    test_arrested()
     if FAILS:
         sys.exit(1)
     print("all estimator checks passed")
