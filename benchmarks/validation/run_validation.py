@@ -314,7 +314,8 @@ def analyse_base_flow(bf):
         for k, v in (("phi", pr["phi"]), ("u_x", ux), ("p", p), ("mszz", -szz), ("I_zz", I_zz),
                      ("ratio", ratio), ("mu_tr", mu_tr)):
             profs[k].append(v)
-    res = dict(theta=bf["theta"], z=z, h=h, bulk=bulk, n=len(segs), wall=bf["wall"], spinup=bf["spinup"])
+    res = dict(theta=bf["theta"], z=z, h=h, bulk=bulk, n=len(segs), wall=bf["wall"], spinup=bf["spinup"],
+               seg_prof=profs)
     res["bulk_ci"] = {k: ci95(v) for k, v in per.items()}
     n = len(segs)
     tq = stats.t.ppf(0.975, n - 1) if n > 1 else float("nan")
@@ -390,19 +391,53 @@ def run_continuum_chute(args, work, theta, h, phi, law, tag):
 
 
 def continuum_errors(base, cont):
-    """Relative L2 (and max) differences over the DPM bulk of u, phi, p."""
+    """Relative L2 (and max) differences over the DPM bulk of u and p, and
+    the 95 % half-width of the L2 (key + "_ci") from a jackknife over the CG
+    segments: the uncertainty of the DPM mean profile it is measured
+    against (near zero error the L2 of the DPM noise itself is its floor)."""
     z, bulk = base["z"], base["bulk"]
     cz = cont["prof"]["z"]
     order = np.argsort(cz)
     cz = cz[order]
     out = {}
+
+    def rel_l2(cv, dv):
+        return float(np.sqrt(np.mean((cv - dv) ** 2)) / np.sqrt(np.mean(dv ** 2)))
+
     for key, dkey, ckey in (("u_x", "u_x", "u_x"), ("p", "mszz", "p")):
         dv = base["prof"][dkey][0][bulk]
         cv = np.interp(z[bulk], cz, cont["prof"][ckey][order])
-        out[key] = (float(np.sqrt(np.mean((cv - dv) ** 2)) / np.sqrt(np.mean(dv ** 2))),
-                    float(np.max(np.abs(cv - dv) / np.abs(dv))))
+        out[key] = (rel_l2(cv, dv), float(np.max(np.abs(cv - dv) / np.abs(dv))))
         out[key + "_mid_ratio"] = float(np.interp(0.5 * base["h"], z[bulk], cv / dv))
+        segs = np.array(base["seg_prof"][dkey])[:, bulk]
+        n = len(segs)
+        if n > 2:
+            jk = np.array([rel_l2(cv, np.nanmean(np.delete(segs, i, axis=0), axis=0)) for i in range(n)])
+            out[key + "_ci"] = float(stats.t.ppf(0.975, n - 1) * math.sqrt((n - 1) / n * np.sum((jk - jk.mean()) ** 2)))
+        else:
+            out[key + "_ci"] = float("nan")
     return out
+
+
+def law_intervals(points, n_angles, draws=400, seed=1):
+    """95 % intervals of the fitted mu(I) parameters: a parametric bootstrap
+    that redraws every fit point (I, mu) from normals with its 95 %
+    half-widths and refits (fit_law). points: ((I, ci), (mu, ci)) per angle.
+    Returns ({parameter: (2.5 %, 97.5 %)}, share of the draws whose
+    3-parameter fit failed and fell back, which are left out)."""
+    rng = np.random.default_rng(seed)
+    got, failed = {k: [] for k in ("mu_s", "dmu", "I0")}, 0
+    for _ in range(draws):
+        pts = [(rng.normal(I, cI / 1.96), rng.normal(m, cm / 1.96)) for (I, cI), (m, cm) in points]
+        lw = fit_law(pts, n_angles)
+        if "failed" in lw["fitted"] or not all(math.isfinite(lw[k]) for k in got):
+            failed += 1
+            continue
+        for k in got:
+            got[k].append(lw[k])
+    ivals = {k: (float(np.percentile(v, 2.5)), float(np.percentile(v, 97.5))) if v else (float("nan"),) * 2
+             for k, v in got.items()}
+    return ivals, failed / draws
 
 
 # ------------------------------------------------------------------ stage 2
@@ -595,6 +630,8 @@ def main():
     flowing = [th for th in mode["fit_angles"] if not arrested(bases[th])]
     fit_points = [(bases[th]["bulk_ci"]["I_zz"][0], bases[th]["bulk_ci"]["ratio"][0]) for th in flowing]
     law = fit_law(fit_points, len(flowing))
+    law["ci"], law["ci_failed"] = law_intervals(
+        [(bases[th]["bulk_ci"]["I_zz"], bases[th]["bulk_ci"]["ratio"]) for th in flowing], len(flowing))
     law["arrested"] = [th for th in mode["fit_angles"] if th not in flowing]
     if law["arrested"]:
         log(f"  base flows stopped at {law['arrested']} deg: not in the mu(I) fit")
@@ -908,9 +945,17 @@ def write_report(out, name, mode, bases, law, cont, dpm_int, c_fit, c_fit_ci, c_
     stopped = (f", {', '.join(f'{a:g}' for a in law['arrested'])} deg left out: the flow stopped"
                if law.get("arrested") else "")
     L.append(f"Fitted law (fit angles {', '.join(f'{a:g}' for a in mode['fit_angles'])} deg{stopped}; fitted: "
-             f"{law['fitted']}): mu_s = {law['mu_s']:.4f}, dmu = {law['dmu']:.4f}, I0 = {law['I0']:.4f} "
-             f"(default chute law: mu_s = {DEFAULT_LAW['mu_s']}, dmu = {DEFAULT_LAW['dmu']}, "
-             f"I0 = {DEFAULT_LAW['I0']}).\n")
+             f"{law['fitted']}): " + ", ".join(
+                 f"{k} = {law[k]:.4f} " + (f"[{law['ci'][k][0]:.4f}, {law['ci'][k][1]:.4f}]"
+                                           if law["ci"][k][1] > law["ci"][k][0] else "(fixed)")
+                 for k in ("mu_s", "dmu", "I0"))
+             + f" (default chute law: mu_s = {DEFAULT_LAW['mu_s']}, dmu = {DEFAULT_LAW['dmu']}, "
+             f"I0 = {DEFAULT_LAW['I0']}). 95 % intervals in brackets: parametric bootstrap, every fit point "
+             f"(I_zz, mu_zz) redrawn from its interval and the law refitted, 400 draws"
+             + (f" ({law['ci_failed']:.0%} of them not monotone in I, left out)" if law["ci_failed"] > 0 else "")
+             + ("; mu(I) is flat near mu_s, so over a narrow range of I the three parameters trade off against "
+                "each other: the curve is better determined than each parameter" if "least squares" in law["fitted"]
+                else "") + ".\n")
     chk = [a for a in mode["angles"] if a not in mode["fit_angles"]]
     if not chk:
         L.append("Only one angle: the law is calibrated on this base-flow run; the base-flow check "
@@ -918,7 +963,8 @@ def write_report(out, name, mode, bases, law, cont, dpm_int, c_fit, c_fit_ci, c_
                  "from the same start state, so not fully independent). The full version fits on 21, "
                  "23, 25 and checks on 20, 22, 24, 26 deg.\n")
     L.append("Continuum chute (FE, scenes/chute.prm, depth = the DPM h, phi = the DPM bulk phi) against "
-             "the DPM mean profiles over the bulk (relative L2; max relative; ratio continuum/DPM at "
+             "the DPM mean profiles over the bulk (relative L2 with the 95 % half-width of a jackknife over "
+             "the CG segments, the DPM mean's own uncertainty; max relative; ratio continuum/DPM at "
              "z = h/2). p: continuum p against the DPM's -sigma_zz.\n")
     L.append("| theta (DPM) | continuum | theta (continuum) | u_x rel. L2 | u_x max rel. | u(h/2) cont/DPM | "
              "p rel. L2 | continuum wall | DPM wall | speed-up |")
@@ -926,8 +972,8 @@ def write_report(out, name, mode, bases, law, cont, dpm_int, c_fit, c_fit_ci, c_
     for th, cs in sorted(cont.items()):
         for k, c in cs.items():
             e = c["err"]
-            L.append(f"| {th:g} | {k} | {c['theta']:.3f} | {e['u_x'][0]:.3f} | {e['u_x'][1]:.3f} | "
-                     f"{e['u_x_mid_ratio']:.3f} | {e['p'][0]:.4f} | {c['wall']:.1f} s | "
+            L.append(f"| {th:g} | {k} | {c['theta']:.3f} | {e['u_x'][0]:.3f} ± {e['u_x_ci']:.2g} | {e['u_x'][1]:.3f} | "
+                     f"{e['u_x_mid_ratio']:.3f} | {e['p'][0]:.4f} ± {e['p_ci']:.2g} | {c['wall']:.1f} s | "
                      f"{bases[th]['wall']:.0f} s | {bases[th]['wall'] / c['wall']:.0f}x |")
     for th, k, angle, mu2 in no_steady:
         L.append(f"| {th:g} | {k} | {angle:.3f} | none: tan theta = {math.tan(math.radians(angle)):.4f} "
