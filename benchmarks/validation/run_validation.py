@@ -390,6 +390,9 @@ def run_continuum_chute(args, work, theta, h, phi, law, tag):
     return dict(prof=read_csv(os.path.join(d, "profile.csv")), wall=wall, theta=theta, law=law)
 
 
+I_GRID = np.linspace(0.005, 0.25, 200)  # the mu(I) plot's I axis
+
+
 def continuum_errors(base, cont):
     """Relative L2 (and max) differences over the DPM bulk of u and p, and
     the 95 % half-width of the L2 (key + "_ci") from a jackknife over the CG
@@ -419,14 +422,23 @@ def continuum_errors(base, cont):
     return out
 
 
+def law_band_width(law, bases, mode):
+    """The widest 95 % band of the fitted mu(I) between the fit angles' I."""
+    Is = [bases[th]["bulk_ci"]["I_zz"][0] for th in mode["fit_angles"] if th not in law.get("arrested", [])]
+    sel = (I_GRID >= min(Is)) & (I_GRID <= max(Is))
+    lo, hi = law["ci"]["band"]
+    return float(np.max(hi[sel] - lo[sel])) if sel.any() else float("nan")
+
+
 def law_intervals(points, n_angles, draws=400, seed=1):
     """95 % intervals of the fitted mu(I) parameters: a parametric bootstrap
     that redraws every fit point (I, mu) from normals with its 95 %
     half-widths and refits (fit_law). points: ((I, ci), (mu, ci)) per angle.
-    Returns ({parameter: (2.5 %, 97.5 %)}, share of the draws whose
-    3-parameter fit failed and fell back, which are left out)."""
+    Returns ({parameter: (2.5 %, 97.5 %), "band": (2.5 %, 97.5 %) of
+    mu(I_GRID)}, share of the draws whose 3-parameter fit failed and fell
+    back, which are left out)."""
     rng = np.random.default_rng(seed)
-    got, failed = {k: [] for k in ("mu_s", "dmu", "I0")}, 0
+    got, failed, curves = {k: [] for k in ("mu_s", "dmu", "I0")}, 0, []
     for _ in range(draws):
         pts = [(rng.normal(I, cI / 1.96), rng.normal(m, cm / 1.96)) for (I, cI), (m, cm) in points]
         lw = fit_law(pts, n_angles)
@@ -435,8 +447,11 @@ def law_intervals(points, n_angles, draws=400, seed=1):
             continue
         for k in got:
             got[k].append(lw[k])
+        curves.append(mu_law(I_GRID, lw["mu_s"], lw["dmu"], lw["I0"]))
     ivals = {k: (float(np.percentile(v, 2.5)), float(np.percentile(v, 97.5))) if v else (float("nan"),) * 2
              for k, v in got.items()}
+    nan = np.full_like(I_GRID, np.nan)
+    ivals["band"] = (np.percentile(curves, 2.5, axis=0), np.percentile(curves, 97.5, axis=0)) if curves else (nan, nan)
     return ivals, failed / draws
 
 
@@ -954,8 +969,9 @@ def write_report(out, name, mode, bases, law, cont, dpm_int, c_fit, c_fit_ci, c_
              f"(I_zz, mu_zz) redrawn from its interval and the law refitted, 400 draws"
              + (f" ({law['ci_failed']:.0%} of them not monotone in I, left out)" if law["ci_failed"] > 0 else "")
              + ("; mu(I) is flat near mu_s, so over a narrow range of I the three parameters trade off against "
-                "each other: the curve is better determined than each parameter" if "least squares" in law["fitted"]
-                else "") + ".\n")
+                "each other: the curve is better determined than each parameter (its 95 % band, `mu_I.png`, is "
+                f"{law_band_width(law, bases, mode):.3f} wide at most over the fit angles' I)"
+                if "least squares" in law["fitted"] else "") + ".\n")
     chk = [a for a in mode["angles"] if a not in mode["fit_angles"]]
     if not chk:
         L.append("Only one angle: the law is calibrated on this base-flow run; the base-flow check "
@@ -1213,9 +1229,10 @@ def plot_base(out, bases, cont, law):
         ax.errorbar([I], [m], xerr=[Ic], yerr=[mc], fmt="o", label=f"DPM bulk {th:g} deg")
         zb = b["bulk"]
         ax.plot(b["prof"]["I_zz"][0][zb], b["prof"]["ratio"][0][zb], ".", ms=2, alpha=0.5)
-    Is = np.linspace(0.005, 0.25, 200)
+    Is = I_GRID
     ax.plot(Is, mu_law(Is, **DEFAULT_LAW), "b--", label="default chute law")
     ax.plot(Is, mu_law(Is, law["mu_s"], law["dmu"], law["I0"]), "r-", label="fitted law")
+    ax.fill_between(Is, *law["ci"]["band"], color="r", alpha=0.15, label="fitted law, 95 % band (bootstrap)")
     for th in sorted(bases):
         ax.axhline(math.tan(math.radians(th)), color="grey", ls=":", lw=0.8)
     ax.set_title("bulk means (error bars) and depth-resolved bulk points (dots); dotted: tan theta",
