@@ -7,6 +7,7 @@
 #include "intruder/paths_vtp.h"
 #include "scene_input.h"
 
+#include <deal.II/base/function_parser.h>
 #include <deal.II/base/parameter_handler.h>
 #include <deal.II/base/utilities.h>
 
@@ -42,6 +43,26 @@ namespace granflow
     {
       const auto b = s.find_first_not_of(" \t"), e = s.find_last_not_of(" \t");
       return b == std::string::npos ? "" : s.substr(b, e - b + 1);
+    }
+
+    // The parser's own words from a deal.II exception (its text after
+    // "Additional information:", without the stack trace, on one line).
+    std::string parser_message(const std::string &what)
+    {
+      const std::string tag = "Additional information:";
+      const auto        at  = what.find(tag);
+      std::string       m   = at == std::string::npos ? what : what.substr(at + tag.size());
+      m                     = m.substr(0, m.find("Stacktrace:"));
+      for (char &c : m)
+        if (c == '\n' || c == '\t')
+          c = ' ';
+      const auto b = m.find_first_not_of(' '), e = m.find_last_not_of(' ');
+      m = b == std::string::npos ? "" : m.substr(b, e - b + 1);
+      std::string one;
+      for (char c : m)
+        if (!(c == ' ' && !one.empty() && one.back() == ' '))
+          one += c;
+      return one;
     }
 
     // ------------------------------------------------------------ material
@@ -338,7 +359,7 @@ namespace granflow
           cfg.enable(ForceTerm::viscosity_lift, lift == "viscosity_gradient");
           cfg.enable(ForceTerm::saffman_lift, lift == "saffman");
         }
-      bool fit = false;
+      bool fit = false, of_S = false;
       for (const char *n : {"c_Lx", "c_Lz"})
         {
           const std::string v = trim(prm.get(n));
@@ -347,15 +368,45 @@ namespace granflow
               fit = true;
               continue;
             }
+          std::size_t used = 0;
+          double      c    = 0.;
           try
             {
-              (std::string(n) == "c_Lx" ? d.c_Lx : d.c_Lz) = std::stod(v);
+              c = std::stod(v, &used);
             }
           catch (const std::exception &)
             {
-              throw InputError(std::string("Force model/Dissertation/") + n + ": '" + v +
-                               "' is neither saffman_fit nor a number");
+              used = 0;
             }
+          if (used == v.size() && !v.empty())
+            (std::string(n) == "c_Lx" ? d.c_Lx : d.c_Lz) = c;
+          else
+            of_S = true;
+        }
+      if (of_S)
+        {
+          // c_L(S) as a formula (dissertation 5.16: unknown functions of S
+          // with c_L(1) = 0), e.g. "C*(1-1/S)"; one function serves both
+          // components, as saffman_fit does.
+          const std::string v = trim(prm.get("c_Lx"));
+          if (trim(prm.get("c_Lz")) != v)
+            throw InputError("Force model/Dissertation: c_Lx = '" + v + "', c_Lz = '" +
+                             trim(prm.get("c_Lz")) +
+                             "': a formula in S sets c_Lx = c_Lz (45 degrees); give the same "
+                             "formula for both, or numbers");
+          auto f = std::make_shared<dealii::FunctionParser<1>>();
+          try
+            {
+              f->initialize("S", v, {});
+              f->value(dealii::Point<1>(2.));
+            }
+          catch (const std::exception &e)
+            {
+              throw InputError("Force model/Dissertation/c_Lx, c_Lz: '" + v +
+                               "' is neither saffman_fit, a number nor a formula in S (" +
+                               parser_message(e.what()) + ")");
+            }
+          d.c_L_of_S = [f](double S) { return f->value(dealii::Point<1>(S)); };
         }
       if (fit)
         {
@@ -629,7 +680,8 @@ namespace granflow
                         "Lift coefficient of the viscosity-gradient lift (uncalibrated in the "
                         "dissertation, SPEC.md 5). saffman_fit: c_Lx = c_Lz = c_L(S) for which "
                         "it equals the chapter-2 Saffman fit (2.10) of this chute (vanishes at "
-                        "S = 1); or a number");
+                        "S = 1); a number; or a formula in S, e.g. 4*(1-1/S), the same for "
+                        "c_Lx and c_Lz");
     declare_integrator(prm, "100");
     declare_output(prm, "output/chute_intruders");
   }
@@ -697,7 +749,9 @@ namespace granflow
     declare_intruders(prm, "S=2, D=1, z=15");
     declare_force_model(prm, "0",
                         "Lift coefficient of the viscosity-gradient lift: uncalibrated, an "
-                        "unknown function of S with c_L(1) = 0 (SPEC.md 5); 0 switches it off");
+                        "unknown function of S with c_L(1) = 0 (SPEC.md 5): a number (0 "
+                        "switches it off) or a formula in S, e.g. 4*(1-1/S), the same for c_Lx "
+                        "and c_Lz");
     declare_integrator(prm, "20");
     declare_output(prm, "output/plane_shear_intruders");
   }

@@ -205,10 +205,12 @@ def horizontal_flow(V, gx):
 
 
 def plane_check(label, flow, sets, c_L=1.0):
+    """c_L: a number, or (formula in S, the same as a Python function)."""
     gdot_xz, eta, (g_x, g_z) = flow
     out = os.path.join(OUT, label)
+    text, c_L_of = (c_L if isinstance(c_L, tuple) else ("%g" % c_L, lambda S: c_L))
     run("plane_shear_intruders.prm", out, sets + [
-        "Force model/Dissertation/c_Lx=%g" % c_L, "Force model/Dissertation/c_Lz=%g" % c_L,
+        "Force model/Dissertation/c_Lx=" + text, "Force model/Dissertation/c_Lz=" + text,
         "Integrator/End time=10", "Integrator/Output interval=1"])
     worst, n = 0.0, 0
     modes = {int(r["id"]): r["mode"] for r in rows(os.path.join(out, "intruders_summary.csv"))}
@@ -224,8 +226,9 @@ def plane_check(label, flow, sets, c_L=1.0):
             dz = 1e-5
             deta = (eta(zz + dz) - eta(zz - dz)) / (2 * dz)
             K = math.pi * eta(zz) * S
-            Fz = (1 - phi * B / D) * m * g_z - c_L * phi * B * V_p * abs(gdot_xz(zz)) * deta
-            Fx = (1 - phi * B / D) * m * g_x - c_L * phi * B * V_p * gdot_xz(zz) * deta
+            cl = c_L_of(S)
+            Fz = (1 - phi * B / D) * m * g_z - cl * phi * B * V_p * abs(gdot_xz(zz)) * deta
+            Fx = (1 - phi * B / D) * m * g_x - cl * phi * B * V_p * gdot_xz(zz) * deta
             return Fx / K, Fz / K, K, gdot_xz(zz)
 
         w, lx = expected(vt, m, modes[int(r["id"])] == "free")(z)
@@ -241,12 +244,24 @@ def plane_check(label, flow, sets, c_L=1.0):
 plane_check("plane_vertical", vertical_flow(1.0, 1.0),
             ["Plane shear/Gravity direction=vertical", "Plane shear/Plate velocity=1",
              "Intruders/Intruders=S=2, D=1, z=15; S=1.5, D=0.8, z=14, mode=overdamped"])
+# c_L(S) as a formula (c_L(1) = 0): the S = 1 intruder feels no lift, the
+# others c_L(S) times the viscosity-gradient lift.
+plane_check("plane_vertical_cL_of_S", vertical_flow(1.0, 1.0),
+            ["Plane shear/Gravity direction=vertical", "Plane shear/Plate velocity=1",
+             "Intruders/Intruders=S=2, D=1, z=15; S=1, D=1, z=14, mode=overdamped; S=3, D=0.5, z=12"],
+            c_L=("1.5*(1-1/S)", lambda S: 1.5 * (1.0 - 1.0 / S)))
 plane_check("plane_horizontal", horizontal_flow(-1.0, -0.1),
             ["Plane shear/Gravity direction=horizontal", "Plane shear/Plate velocity=-1",
              "Plane shear/Along-flow gravity=-0.1",
              "Intruders/Intruders=S=2, D=1, z=10; S=1.5, D=0.8, z=9, mode=overdamped"])
 
 # -------------------------------------------------------------- bad input
+for cx, cz, needle in (("2*(1-1/S", "2*(1-1/S", "nor a formula in S (Parsing Error"),
+                       ("2*(1-1/S)", "2", "a formula in S sets c_Lx = c_Lz")):
+    r = run("plane_shear_intruders.prm", os.path.join(OUT, "bad"),
+            ["Force model/Dissertation/c_Lx=" + cx, "Force model/Dissertation/c_Lz=" + cz], expect_ok=False)
+    check(r.returncode != 0 and "Force model/Dissertation" in r.stdout and needle in r.stdout,
+          "bad c_L '%s', '%s' must fail naming the entry (got: %s)" % (cx, cz, r.stdout.strip()[-200:]))
 for spec, needle in (("S=0, z=10", "S (size ratio) must be positive"),
                      ("S=2, D=0, z=10", "D (density ratio) must be positive"),
                      ("S=2, z=29.5", "released outside the domain")):
