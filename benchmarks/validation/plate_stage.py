@@ -410,7 +410,7 @@ def run_model(args, work, bases, ints, plate_law, c_L):
 
 
 # ------------------------------------------------------------------ report
-def report(out, bases, ints, chute_law, plate_law, fit_name, models=None):
+def report(out, bases, ints, chute_law, plate_law, fit_name, models=None, chute_lift=None):
     L = ["## 6. Plate-driven shear (chapter 5): profiles, alpha (Appendix B), lift (Fig. 5.6)\n"]
     pm = next(iter(bases.values()))["pm"]
     L.append("DPM: `granflow scenes/dpm_plate_shear.prm` (3D, 800 spheres of d in [0.8, 1.2], "
@@ -511,10 +511,38 @@ def report(out, bases, ints, chute_law, plate_law, fit_name, models=None):
                  f"{fmt(*r['lag'], 3)} | {fmt(*r['cLx_over_cd'], 3)} | {r['wall']:.0f} s |")
     L.append("")
     L += _size_scaling(ints)
+    if chute_lift:
+        L += _chute_lift_lines(ints, chute_lift)
     plot_lift(out, ints)
     L.append("![plate lift](plate_lift.png)\n")
     if models:
         L += _model_section(ints, models, plate_law)
+    return L
+
+
+def _chute_lift_lines(ints, chute_lift):
+    """One c_L(S) for both cells? The plate's measured c_Lz at each S against
+    the chute's two fitted forms (chute_lift: {"constant": (c, ci),
+    "of_S": (C, ci)} for c_L = c and c_L = C (1 - 1/S)), in units of the
+    combined 95 % half-width."""
+    (c0, c0_ci), (cs, cs_ci) = chute_lift["constant"], chute_lift["of_S"]
+    L = ["One c_L(S) for the chute and the plate cell? The plate's c_Lz against the chute's two fitted "
+         f"forms (section 2: constant c_L = {c0:.2f} ± {c0_ci:.2f}; c_L = C (1 - 1/S), C = {cs:.2f} ± {cs_ci:.2f}); "
+         "(plate - chute) over the combined 95 % half-width:\n",
+         "| configuration | S | c_Lz plate | constant c_L (chute) | (plate - chute)/CI | C (1 - 1/S) (chute) | "
+         "(plate - chute)/CI |", "|---|---|---|---|---|---|---|"]
+    worst = {"constant": 0.0, "of_S": 0.0}
+    for r in sorted(ints, key=lambda r: (r["name"], r["S"])):
+        m, c = r["cLz"]
+        f = 1.0 - 1.0 / r["S"]
+        z0 = (m - c0) / math.hypot(c, c0_ci)
+        z1 = (m - cs * f) / math.hypot(c, cs_ci * f)
+        worst["constant"], worst["of_S"] = max(worst["constant"], abs(z0)), max(worst["of_S"], abs(z1))
+        L.append(f"| {CONFIGS[r['name']]['label']} | {r['S']:g} | {fmt(m, c, 3)} | {c0:.2f} | {z0:+.2f} | "
+                 f"{cs * f:.2f} | {z1:+.2f} |")
+    L.append("")
+    L.append(f"- Largest |(plate - chute)/CI|: {worst['constant']:.2f} (constant c_L), {worst['of_S']:.2f} "
+             "(C (1 - 1/S)); above 1, that form does not serve both cells.\n")
     return L
 
 

@@ -502,9 +502,18 @@ def run_dpm_intruders(args, mode, r, work):
 
 
 # ------------------------------------------------------------------ stage 4
+# The model's tether: stiff, so that the intruder settles at z0 within the
+# run (relaxation time pi eta d_p / k ~ 0.2 here; with the DPM's k_s = 20 it
+# is ~20 time units at S = 3.2, and a run of 50 left the drag of the still
+# sinking intruder in F_c, 2.5 % of F_gz). In a Bagnold chute the forces do
+# not depend on depth, so the equilibrium force does not depend on k.
+MODEL_TETHER = 2000.0
+
+
 def run_model(args, work, tag, intruders, theta, h, phi, law, c_exp, c_L):
     d = os.path.join(work, tag)
-    spec = "; ".join(f"S={it['S']:g}, D=1, z={it['z0']:g}, mode=tethered, k=20" for it in intruders)
+    spec = "; ".join(f"S={it['S']:g}, D=1, z={it['z0']:g}, mode=tethered, k={MODEL_TETHER:g}"
+                     for it in intruders)
     sets = [f"Chute/Inclination={theta}", f"Chute/Depth={h}", "Chute/Inertial number=0",
             f"Material/Solids fraction={phi}", f"Material/mu_s={law['mu_s']}",
             f"Material/Delta mu={law['dmu']}", f"Material/I0={law['I0']}",
@@ -526,6 +535,57 @@ def run_model(args, work, tag, intruders, theta, h, phi, law, c_exp, c_L):
         # The model's own lift: F_c - phi B with the phi and c it was given.
         r["FL"] = r["Fc"] - phiB(r["S"], phi, float(c_exp))
     return dict(rows=rows, wall=wall, phi=phi, c=float(c_exp))
+
+
+LIFT_OF_S = "(1-1/S)"  # c_L(S) / C of the lift form with c_L(1) = 0
+
+
+def fit_lift_scale(fit_set, unit_rows):
+    """The scale C of a model lift linear in it (c_L = C f(S)): from one
+    model run with C = 1 (unit_rows: F_L per unit C at each (S, z0)), the
+    weighted least squares C = sum w F_L,DPM F_L1 / sum w F_L1^2, w from the
+    DPM's 95 % half-widths (so 1/sqrt(sum w F_L1^2) is a 95 % half-width)."""
+    num = den = 0.0
+    for it in fit_set:
+        r = min(unit_rows, key=lambda u: abs(u["S"] - it["S"]) + abs(u["z"] - it["z0"]))
+        m, c, _ = it["q"]["F_L_over_F_gz"]
+        w = 1.0 / max(c, 1e-3) ** 2
+        num += w * m * r["FL"]
+        den += w * r["FL"] ** 2
+    return (num / den, 1.0 / math.sqrt(den)) if den > 0 else (float("nan"), float("nan"))
+
+
+def lift_form_lines(dpm_int, lift_forms, model_row):
+    """Report lines: the DPM lift against the two fitted lift forms, per
+    intruder in units of the DPM's 95 % half-width, and chi^2/dof of each
+    form on the fit and on the check set."""
+    (c0, c0_ci, m0), (cs, cs_ci, ms) = lift_forms["constant"], lift_forms["of_S"]
+    L = [f"Two forms of the viscosity-gradient lift, each fitted on the FIT intruders (one parameter): "
+         f"constant c_L = {c0:.3f} ± {c0_ci:.3f}, and c_L = C (1 - 1/S) with C = {cs:.3f} ± {cs_ci:.3f}, the "
+         "simplest form with SPEC 5's c_L(1) = 0 (a grain of the bulk's size feels no net lift, so F_L(S = 1) = 0 "
+         "by definition; the constant form gives it the lift of any other size). (DPM - model)/CI95, and "
+         "chi^2/dof = mean of its square per set (no parameter counted off the check set):\n",
+         "| set | S | z0 | F_L/F_gz DPM | constant c_L | (DPM - model)/CI | C (1 - 1/S) | (DPM - model)/CI |",
+         "|---|---|---|---|---|---|---|---|"]
+    chi = {}
+    for it in sorted(dpm_int, key=lambda i: (i["role"] != "fit", i["z0"], i["S"])):
+        fl, fc, _ = it["q"]["F_L_over_F_gz"]
+        f0, f1 = model_row(m0, it)["FL"], model_row(ms, it)["FL"]
+        z0, z1 = (fl - f0) / fc, (fl - f1) / fc
+        for form, z in (("constant", z0), ("of_S", z1)):
+            chi.setdefault((it["role"], form), []).append(z * z)
+        L.append(f"| {it['role']} | {it['S']:g} | {it['z0']:g} | {fmt(fl, fc, 3)} | {f0:.3f} | {z0:+.2f} | "
+                 f"{f1:.3f} | {z1:+.2f} |")
+    L.append("")
+    for role in ("fit", "check"):
+        if (role, "constant") in chi:
+            n = len(chi[(role, "constant")])
+            dof = n - 1 if role == "fit" else n
+            L.append(f"- {role} set ({n} intruders): chi^2/dof {sum(chi[(role, 'constant')]) / max(dof, 1):.2f} "
+                     f"(constant c_L), {sum(chi[(role, 'of_S')]) / max(dof, 1):.2f} (C (1 - 1/S)); with z in units "
+                     "of the 95 % half-width, a consistent model has chi^2/dof ~ 0.26 (1/1.96^2).")
+    L.append("")
+    return L
 
 
 def phiB(S, phi, c):
@@ -701,24 +761,20 @@ def main():
     xs, ys, ws = map(np.array, (xs, ys, ws))
     c_fit = float(np.sum(ws * xs * ys) / np.sum(ws * xs * xs))
     c_fit_ci = float(1.0 / math.sqrt(np.sum(ws * xs * xs)))  # weights from 95 % half-widths
-    # Lift coefficient c_L: the model lift is linear in c_L, so one model run
-    # with c_L = 1 gives F_L per unit c_L; c_L = sum w F_L,DPM F_L1 / sum w F_L1^2.
+    # Lift coefficient: a constant c_L, and c_L = C (1 - 1/S), the simplest
+    # form with SPEC 5's c_L(1) = 0 (a bulk-sized grain feels no lift).
     uniq = {(it["S"], it["z0"]): it for it in dpm_int}
     model_unit = run_model(args, work, "model_unit_cL", list(uniq.values()), th0, b0["h"], phi0, law,
                            c_fit, 1.0)
-    num = den = 0.0
-    for it in fit_set:
-        r = min(model_unit["rows"], key=lambda u: abs(u["S"] - it["S"]) + abs(u["z"] - it["z0"]))
-        fl1 = r["FL"]
-        m, c, _ = it["q"]["F_L_over_F_gz"]
-        w = 1.0 / max(c, 1e-3) ** 2
-        num += w * m * fl1
-        den += w * fl1 * fl1
-        it["model_FL_unit"] = fl1
-    c_L_fit = num / den if den > 0 else float("nan")
-    c_L_fit_ci = 1.0 / math.sqrt(den) if den > 0 else float("nan")
+    c_L_fit, c_L_fit_ci = fit_lift_scale(fit_set, model_unit["rows"])
     model_fit = run_model(args, work, "model_fitted", list(uniq.values()), th0, b0["h"], phi0, law,
                           c_fit, c_L_fit)
+    unit_S = run_model(args, work, "model_unit_cL_of_S", list(uniq.values()), th0, b0["h"], phi0, law,
+                       c_fit, LIFT_OF_S)
+    C_S, C_S_ci = fit_lift_scale(fit_set, unit_S["rows"])
+    model_fit_S = run_model(args, work, "model_fitted_cL_of_S", list(uniq.values()), th0, b0["h"], phi0, law,
+                            c_fit, f"{C_S!r}*{LIFT_OF_S}")
+    lift_forms = dict(constant=(c_L_fit, c_L_fit_ci, model_fit), of_S=(C_S, C_S_ci, model_fit_S))
     model_diss = run_model(args, work, "model_dissertation", list(uniq.values()), th0, b0["h"], phi0,
                            law, -1.2, "saffman_fit")
 
@@ -743,7 +799,7 @@ def main():
     t_total = time.time() - t_start
     report = write_report(out, name, mode, bases, law, cont, dpm_int, c_fit, c_fit_ci, c_L_fit,
                           c_L_fit_ci, model_fit, model_diss, model_row, th0, t_dpm, t_total, model_eff,
-                          no_steady)
+                          no_steady, lift_forms)
     if not args.keep:
         for th in mode["angles"]:
             for f in os.listdir(os.path.join(work, f"base_{th:g}")):
@@ -762,7 +818,8 @@ def main():
         plate_int = [plate_stage.analyse_intruder(r, plate_bases[r["name"]]) for r in plate_runs]
         plate_models = plate_stage.run_model(args, os.path.join(work, "plate_model"), plate_bases, plate_int,
                                              plate_law, c_L_fit)
-        extra += plate_stage.report(out, plate_bases, plate_int, law, plate_law, "vertical", plate_models)
+        extra += plate_stage.report(out, plate_bases, plate_int, law, plate_law, "vertical", plate_models,
+                                    {k: v[:2] for k, v in lift_forms.items()})
         extra.append(f"(plate analysis {time.time() - t0:.1f} s)\n")
     if free_dpm:
         th_eff = math.degrees(math.atan(b0["bulk_ci"]["ratio"][0]))
@@ -899,7 +956,8 @@ def check(report, bases, cont, dpm_int, th0, model_row, model_diss, lines):
 
 # ------------------------------------------------------------------ report
 def write_report(out, name, mode, bases, law, cont, dpm_int, c_fit, c_fit_ci, c_L_fit, c_L_fit_ci,
-                 model_fit, model_diss, model_row, th0, t_dpm, t_total, model_eff, no_steady=()):
+                 model_fit, model_diss, model_row, th0, t_dpm, t_total, model_eff, no_steady=(),
+                 lift_forms=None):
     os.makedirs(out, exist_ok=True)
     L = []
     L.append(f"# Validation report ({name} version)\n")
@@ -1038,7 +1096,8 @@ def write_report(out, name, mode, bases, law, cont, dpm_int, c_fit, c_fit_ci, c_
              "Voronoi fraction at the intruder height (dissertation Eq. 2.5); F_L = F_c - F_b; "
              "lag = u_p,x - u_x(z_p). Model: the dissertation decomposition on the continuum base "
              "flow with the fitted mu(I) (`granflow scenes/chute_intruders.prm`, Bagnold chute, "
-             "depth = DPM h, phi = DPM bulk phi), tethered at the same z0 with k_s = 20."
+             f"depth = DPM h, phi = DPM bulk phi), tethered at the same z0 (k = {MODEL_TETHER:g}: it settles "
+             "there within the run; in a Bagnold chute the forces do not depend on depth)."
              + (" Intervals of F_c, F_L, lag and z: the larger of the scene's batch-means one and "
                 "the 8-block one of the time series (the window is long enough for blocks of "
                 f"{(mode['intruder_steps'] - mode['intruder_start']) * 1e-4 / 8:.0f} time units; the "
@@ -1123,6 +1182,8 @@ def write_report(out, name, mode, bases, law, cont, dpm_int, c_fit, c_fit_ci, c_
              "(gdot deta/dz = -phi rho g sin(theta)/2). 'worst batch r1' > 0.3: the intervals are "
              "too narrow (the batch means are still correlated).\n")
     L += lift_size_scaling(dpm_int)
+    if lift_forms:
+        L += lift_form_lines(dpm_int, lift_forms, model_row)
     plot_intruders(out, dpm_int, model_fit, model_diss, model_row, bases[th0], c_fit, c_L_fit, model_eff)
     L.append("![intruder forces](intruder_forces.png)\n")
     # ---- run times
