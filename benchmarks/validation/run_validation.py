@@ -619,7 +619,13 @@ def main():
                     help="chute[,plate][,free][,trends] (default: chute for --quick, all four otherwise)")
     ap.add_argument("--reuse", action="store_true",
                     help="do not rerun DPM runs that finished before (report work)")
+    ap.add_argument("--report-only", action="store_true",
+                    help="with --reuse: the report from finished DPM runs; one not finished is an error "
+                         "(no DPM run starts)")
     args = ap.parse_args()
+    if args.report_only and not args.reuse:
+        ap.error("--report-only needs --reuse")
+    vcommon.REPORT_ONLY[0] = args.report_only
     name = "full" if args.full else "medium" if args.medium else "quick"
     mode = dict(MODES[name])
     if args.angles and name != "full":
@@ -1346,4 +1352,9 @@ def plot_intruders(out, dpm_int, model_fit, model_diss, model_row, b0, c_fit, c_
 
 
 if __name__ == "__main__":
-    main()
+    try:
+        main()
+    except RuntimeError as e:
+        if not str(e).startswith("--report-only"):
+            raise
+        sys.exit(f"run_validation: {e}")

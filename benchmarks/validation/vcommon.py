@@ -106,6 +106,7 @@ def tofloat(v):
         return float("nan")
 
 
+REPORT_ONLY = [False]  # --report-only: a run or part not finished is an error, never started
 RUNS_DONE = [0]  # runs cached() actually ran in this invocation
 RUNS_REUSED = [0]  # and those it took from an earlier one (--reuse)
 
@@ -121,6 +122,7 @@ def cached(args, stamp, fn, units=0.0):
             wall = float(f.read())
         PROGRESS.part(units, fresh=False)
         return wall
+    not_finished(stamp)
     wall = fn()
     with LOCK:
         RUNS_DONE[0] += 1
@@ -139,11 +141,18 @@ def resumable(prefix, fn, units=0.0):
             wall = float(f.read())
         PROGRESS.part(units, fresh=False)
         return wall
+    not_finished(stamp)
     wall = fn()
     with open(stamp, "w") as f:
         f.write(f"{wall}\n")
     PROGRESS.part(units, fresh=True)
     return wall
+
+
+def not_finished(stamp):
+    if REPORT_ONLY[0]:
+        raise RuntimeError(f"--report-only: {os.path.dirname(stamp)} has not finished "
+                           f"(no {os.path.basename(stamp)}); run without --report-only to run it")
 
 
 def data_file_particles(path):
