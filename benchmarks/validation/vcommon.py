@@ -169,7 +169,7 @@ class Progress:
     """The DPM work of one invocation in particle-steps, for the progress
     lines of a long (--full) run. Every job (one pool task: a base flow, an
     intruder run, ...) is planned with the least and the most work it can
-    take (a spin-up until steady runs 3 to max_chunks chunks, so the ETA is
+    take (a spin-up until steady runs 1 to max_chunks chunks, so the ETA is
     a range); its parts report their work as they finish, from the thread
     that runs the job. The rate is that of the parts run in this invocation
     (reused ones cost nothing), over the wall time since the first job
