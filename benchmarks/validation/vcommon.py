@@ -115,38 +115,32 @@ def cached(args, stamp, fn, units=0.0):
     """--reuse: a finished run (its stamp file holds the wall time) is not
     rerun. units: its DPM work in particle-steps (PROGRESS), 0: counted by
     its parts."""
-    if args.reuse and os.path.exists(stamp):
-        with LOCK:
-            RUNS_REUSED[0] += 1
-        with open(stamp) as f:
-            wall = float(f.read())
-        PROGRESS.part(units, fresh=False)
-        return wall
-    not_finished(stamp)
-    wall = fn()
+    wall, fresh = _stamped(stamp, fn, units, args.reuse)
     with LOCK:
-        RUNS_DONE[0] += 1
-    with open(stamp, "w") as f:
-        f.write(f"{wall}\n")
-    PROGRESS.part(units, fresh=True)
+        (RUNS_DONE if fresh else RUNS_REUSED)[0] += 1
     return wall
 
 
 def resumable(prefix, fn, units=0.0):
     """One chained part of a long run: PREFIX.wall holds its wall time once
     it has finished; then it is not run again. units: as cached()."""
-    stamp = prefix + ".wall"
-    if os.path.exists(stamp):
+    return _stamped(prefix + ".wall", fn, units, True)[0]
+
+
+def _stamped(stamp, fn, units, reuse):
+    """(wall seconds, whether fn ran): the stamp's wall time if reuse and it
+    exists, else fn's, then stamped."""
+    if reuse and os.path.exists(stamp):
         with open(stamp) as f:
             wall = float(f.read())
         PROGRESS.part(units, fresh=False)
-        return wall
+        return wall, False
     not_finished(stamp)
     wall = fn()
     with open(stamp, "w") as f:
         f.write(f"{wall}\n")
     PROGRESS.part(units, fresh=True)
-    return wall
+    return wall, True
 
 
 def not_finished(stamp):
