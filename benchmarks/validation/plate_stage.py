@@ -590,7 +590,16 @@ def _model_section(ints, models, plate_law):
              "Where the closed form's gdot "
              "at z0 is lower and its eta higher than the DPM's (columns 3-4), their product, which sets "
              "the lift, differs less (column 9). With vertical gravity the local law puts the shear "
-             "right under the plate, where tau/p approaches mu_s + dmu and I diverges.\n")
+             "right under the plate, where tau/p approaches mu_s + dmu and I diverges.")
+    # Cost: one model run per configuration holds all of its intruders (the
+    # plate law it needs came from the vertical base-flow run, which both
+    # sides share).
+    for name in sorted({r["name"] for r, _ in rows}):
+        dpm = [r["wall"] for r, _ in rows if r["name"] == name]
+        mw = next(m["wall"] for r, m in rows if r["name"] == name)
+        L.append(f"- Cost, {CONFIGS[name]['label']}: the intruder stage took {mw:.1f} s for its {len(dpm)} "
+                 f"intruders, the DPM {sum(dpm):.0f} s: {sum(dpm) / mw:.0f}x faster, at the model/DPM above.")
+    L.append("")
     return L
 
 
