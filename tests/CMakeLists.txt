@@ -117,4 +117,13 @@ if(EXISTS ${PROJECT_SOURCE_DIR}/../shared/peers/chute/chute_settled.data)
       ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR}/../shared/peers/chute)
   set_tests_properties(validation_resume PROPERTIES TIMEOUT 300 LABELS validation
     PASS_REGULAR_EXPRESSION "all resume checks passed")
+  # The full version's whole path (every stage and report section) at 1/500
+  # of its steps, and its report rebuilt with --reuse --report-only, ~2 min:
+  # a --full run takes hours and must not fail in its report.
+  add_test(NAME validation_full_smoke
+    COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/benchmarks/validation/test_full_smoke.py
+      ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR}/../shared/peers/chute
+      ${CMAKE_CURRENT_BINARY_DIR}/test_output/validation_full_smoke)
+  set_tests_properties(validation_full_smoke PROPERTIES TIMEOUT 900 LABELS validation
+    PROCESSORS 2 PASS_REGULAR_EXPRESSION "all full-path checks passed")
 endif()

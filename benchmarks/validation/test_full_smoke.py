@@ -1,0 +1,78 @@
+#!/usr/bin/python3
+"""The full version's whole path at 1/500 of its steps (ctest
+`validation_full_smoke`, ~2 min on 2 cores): the seven angles' spin-up
+until steady and CG segments, the 3-parameter mu(I) fit and its bootstrap,
+both lift forms, the plate, free-intruder and trend stages, and every
+report section and file. The numbers of so short a run mean nothing; what
+is tested is that a --full run, which takes hours, does not fail in its
+report, and that `--reuse --report-only` rebuilds the same tables from the
+finished runs without starting one.
+
+Usage: test_full_smoke.py BUILD_DIR PEERS_DIR OUT_DIR"""
+import filecmp
+import os
+import shutil
+import subprocess
+import sys
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+SECTIONS = ["## 1. Chute base flow", "## 2. Tethered intruders", "## 3. Run time of each stage",
+            "## 6. Plate-driven shear", "## 7. Free intruders", "## 8. S = 2.4 intruders"]
+FILES = ["report.md", "base_flow.csv", "intruders.csv", "free_intruders.csv", "trends.csv", "base_profiles.png",
+         "mu_I.png", "intruder_forces.png", "plate_profiles.png", "plate_lift.png", "free_trajectories.png",
+         "fig_2_4c.png", "fig_A1.png"]
+TABLES = ["base_flow.csv", "intruders.csv", "free_intruders.csv", "trends.csv"]
+FAILS = []
+
+
+def expect(cond, what):
+    print(("ok: " if cond else "FAILED: ") + what)
+    if not cond:
+        FAILS.append(what)
+
+
+def validation(build, peers, out, *extra):
+    cmd = ["/usr/bin/python3", os.path.join(HERE, "run_validation.py"), "--full", "--scale", "0.002",
+           "--build", build, "--peers", peers, "--out", out] + list(extra)
+    return subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+
+
+def main():
+    build, peers, out = sys.argv[1:4]
+    shutil.rmtree(out, ignore_errors=True)
+    r = validation(build, peers, out)
+    expect(r.returncode == 0, f"--full --scale 0.002 ends without error (rc {r.returncode})")
+    if r.returncode != 0:
+        print(r.stdout[-4000:])
+        sys.exit(1)
+    expect("progress:" in r.stdout and "ETA" in r.stdout, "it prints progress lines with an ETA")
+    with open(os.path.join(out, "report.md")) as f:
+        report = f.read()
+    for s in SECTIONS:
+        expect(s in report, f"the report has '{s}'")
+    expect(report.count("time units, ") >= 7, "the base-flow table gives the 7 spin-up verdicts")
+    for s in ("Two forms of the viscosity-gradient lift", "One c_L(S) for the chute and the plate cell",
+              "95 % intervals in brackets: parametric bootstrap"):
+        expect(s in report, f"the report has '{s}'")
+    for f in FILES:
+        p = os.path.join(out, f)
+        expect(os.path.isfile(p) and os.path.getsize(p) > 0, f"{f} written")
+    # The same report from the finished runs: no DPM run starts, same tables.
+    keep = os.path.join(out, "first")
+    os.makedirs(keep)
+    for f in TABLES:
+        shutil.copy(os.path.join(out, f), keep)
+    r = validation(build, peers, out, "--reuse", "--report-only")
+    expect(r.returncode == 0, f"--reuse --report-only ends without error (rc {r.returncode})")
+    expect("reused from earlier invocations" in open(os.path.join(out, "report.md")).read(),
+           "--report-only ran no DPM run (the report says every run was reused)")
+    for f in TABLES:
+        expect(filecmp.cmp(os.path.join(out, f), os.path.join(keep, f), shallow=False),
+               f"{f} identical when rebuilt from the finished runs")
+    if FAILS:
+        sys.exit(1)
+    print("all full-path checks passed")
+
+
+if __name__ == "__main__":
+    main()
