@@ -333,6 +333,21 @@ def analyse_base_flow(bf):
     return res
 
 
+def pick_fit_angles(mode, bases):
+    """(fit angles, stopped angles): the mode's fit angles that flow; if a
+    stopped one leaves fewer than the mode asks for (3 in the full
+    version), every other flowing angle from the lowest instead, so that
+    the fit keeps its 3 parameters and the check set its angles."""
+    stopped = [th for th in mode["angles"] if arrested(bases[th])]
+    flowing = [th for th in mode["angles"] if th not in stopped]
+    if not flowing:
+        sys.exit("run_validation: every base flow has stopped: no point of the flowing branch to fit mu(I) on")
+    fit = [th for th in mode["fit_angles"] if th in flowing]
+    if len(fit) < min(3, len(mode["fit_angles"])):
+        fit = flowing[::2]
+    return fit, stopped
+
+
 def arrested(b):
     """A base flow that has stopped: its spin-up said so, or the bulk's
     <u(h/2)> is below U_ARREST."""
@@ -424,7 +439,7 @@ def continuum_errors(base, cont):
 
 def law_band_width(law, bases, mode):
     """The widest 95 % band of the fitted mu(I) between the fit angles' I."""
-    Is = [bases[th]["bulk_ci"]["I_zz"][0] for th in mode["fit_angles"] if th not in law.get("arrested", [])]
+    Is = [bases[th]["bulk_ci"]["I_zz"][0] for th in law["fit_angles"]]
     sel = (I_GRID >= min(Is)) & (I_GRID <= max(Is))
     lo, hi = law["ci"]["band"]
     return float(np.max(hi[sel] - lo[sel])) if sel.any() else float("nan")
@@ -707,15 +722,16 @@ def main():
 
     # mu(I) fitted on the fit angles' bulk points. A base flow that has
     # stopped (h_stop(theta) above its depth) is a static pile, not a point
-    # of the flowing branch: it is left out of the fit and reported.
-    flowing = [th for th in mode["fit_angles"] if not arrested(bases[th])]
-    fit_points = [(bases[th]["bulk_ci"]["I_zz"][0], bases[th]["bulk_ci"]["ratio"][0]) for th in flowing]
-    law = fit_law(fit_points, len(flowing))
+    # of the flowing branch: it is left out, and it checks the law instead
+    # (a local law stops the flow iff tan theta < mu_s).
+    fit_angles, stopped = pick_fit_angles(mode, bases)
+    law = fit_law([(bases[th]["bulk_ci"]["I_zz"][0], bases[th]["bulk_ci"]["ratio"][0]) for th in fit_angles],
+                  len(fit_angles))
     law["ci"], law["ci_failed"] = law_intervals(
-        [(bases[th]["bulk_ci"]["I_zz"], bases[th]["bulk_ci"]["ratio"]) for th in flowing], len(flowing))
-    law["arrested"] = [th for th in mode["fit_angles"] if th not in flowing]
-    if law["arrested"]:
-        log(f"  base flows stopped at {law['arrested']} deg: not in the mu(I) fit")
+        [(bases[th]["bulk_ci"]["I_zz"], bases[th]["bulk_ci"]["ratio"]) for th in fit_angles], len(fit_angles))
+    law["fit_angles"], law["arrested"] = fit_angles, stopped
+    if stopped:
+        log(f"  base flows stopped at {stopped} deg: not in the mu(I) fit, which uses {fit_angles} deg")
     log(f"  fitted mu(I): mu_s = {law['mu_s']:.4f}, dmu = {law['dmu']:.4f}, I0 = {law['I0']:.4f}")
 
     # Stage 3: the continuum chute per angle (default law, fitted law, and
@@ -842,7 +858,7 @@ def main():
                                         base_of, c_fit, c_L_fit)
         note = ("depth h and phi of the DPM base flow at that angle" if len(bases) > 1 else
                 f"depth h = {b0['h']:.2f} and phi = {phi0:.4f} of the 22-degree DPM base flow")
-        extra += trend_stage.report(out, trend_dpm, models, tmode, note, mode["fit_angles"])
+        extra += trend_stage.report(out, trend_dpm, models, tmode, note, law["fit_angles"])
     if vcommon.RUNS_DONE[0] > 0:
         with open(os.path.join(work, "total_wall_seconds.txt"), "w") as f:
             f.write(f"{time.time() - t_start:.1f}\n")
@@ -1021,9 +1037,13 @@ def write_report(out, name, mode, bases, law, cont, dpm_int, c_fit, c_fit_ci, c_
                  f"{fmt(*c['I_zz'])} | {fmt(*c['I_p'])} | {fmt(*c['alpha'])} | {fmt(*c['bagnold_I'])} | "
                  f"{b['accel']:.4f} | {spinup_text(b)} | {b['wall']:.0f} s |")
     L.append("")
-    stopped = (f", {', '.join(f'{a:g}' for a in law['arrested'])} deg left out: the flow stopped"
-               if law.get("arrested") else "")
-    L.append(f"Fitted law (fit angles {', '.join(f'{a:g}' for a in mode['fit_angles'])} deg{stopped}; fitted: "
+    angles = ", ".join(f"{a:g}" for a in law["fit_angles"])
+    stopped = (f"; stopped, so not fitted: {', '.join(f'{a:g}' for a in law['arrested'])} deg"
+               + ("" if law["fit_angles"] == [a for a in mode["fit_angles"] if a not in law["arrested"]] else
+                  f", which left fewer than 3 of the planned fit angles ({', '.join(f'{a:g}' for a in mode['fit_angles'])}): "
+                  "the fit is on every other flowing angle")
+               if law["arrested"] else "")
+    L.append(f"Fitted law (fit angles {angles} deg{stopped}; fitted: "
              f"{law['fitted']}): " + ", ".join(
                  f"{k} = {law[k]:.4f} " + (f"[{law['ci'][k][0]:.4f}, {law['ci'][k][1]:.4f}]"
                                            if law["ci"][k][1] > law["ci"][k][0] else "(fixed)")
@@ -1036,7 +1056,15 @@ def write_report(out, name, mode, bases, law, cont, dpm_int, c_fit, c_fit_ci, c_
                 "each other: the curve is better determined than each parameter (its 95 % band, `mu_I.png`, is "
                 f"{law_band_width(law, bases, mode):.3f} wide at most over the fit angles' I)"
                 if "least squares" in law["fitted"] else "") + ".\n")
-    chk = [a for a in mode["angles"] if a not in mode["fit_angles"]]
+    for th in law["arrested"]:
+        t = math.tan(math.radians(th))
+        L.append(f"- Stopped at {th:g} deg: the fitted law {'predicts' if t < law['mu_s'] else 'does not predict'} "
+                 f"it (a local mu(I) stops the flow iff tan theta = {t:.4f} < mu_s = {law['mu_s']:.4f}; "
+                 f"its 95 % interval [{law['ci']['mu_s'][0]:.4f}, {law['ci']['mu_s'][1]:.4f}]). A layer of "
+                 "finite depth also stops above tan theta = mu_s (h_stop), which a local law cannot hold.")
+    if law["arrested"]:
+        L.append("")
+    chk = [a for a in mode["angles"] if a not in law["fit_angles"]]
     if not chk:
         L.append("Only one angle: the law is calibrated on this base-flow run; the base-flow check "
                  "below uses the undisturbed profile of the DPM intruder run instead (a different run "

@@ -255,6 +255,24 @@ def test_arrested():
            "a base flow with <u(h/2)> = 0.005 (fixed spin-up) is arrested")
 
 
+def test_pick_fit_angles():
+    """Stopped fit angles: the fit moves to every other flowing angle when
+    fewer than 3 of the planned ones flow (run_validation.pick_fit_angles)."""
+    from run_validation import pick_fit_angles
+    mode = dict(angles=[20.0, 21.0, 22.0, 23.0, 24.0, 25.0, 26.0], fit_angles=[21.0, 23.0, 25.0])
+
+    def bases(stopped):
+        return {th: dict(spinup=dict(status="stopped" if th in stopped else "steady"),
+                         bulk_ci=dict(u_mid=(0.0 if th in stopped else 3.0, 0.1))) for th in mode["angles"]}
+    got = pick_fit_angles(mode, bases([]))
+    expect(got == ([21.0, 23.0, 25.0], []), f"all flowing: fit on the planned angles (got {got})")
+    got = pick_fit_angles(mode, bases([20.0]))
+    expect(got == ([21.0, 23.0, 25.0], [20.0]), f"20 stopped: the planned fit angles stay (got {got})")
+    got = pick_fit_angles(mode, bases([20.0, 21.0]))
+    expect(got == ([22.0, 24.0, 26.0], [20.0, 21.0]),
+           f"20, 21 stopped: fit on every other flowing angle, 22, 24, 26 (got {got})")
+
+
 def test_power_law_fit():
     """F_L = A S^n at the chute's S = 1, 1.5, 2, 2.4, 3.2 with Gaussian
     noise of known 95 % half-widths (30 % of the largest value, as the
@@ -321,6 +339,7 @@ if __name__ == "__main__":
     test_steadiness()
     test_power_law_fit()
     test_arrested()
+    test_pick_fit_angles()
     if FAILS:
         sys.exit(1)
     print("all estimator checks passed")
