@@ -333,6 +333,19 @@ def analyse_base_flow(bf):
     return res
 
 
+def write_law(path, law):
+    """fitted_law.csv (parameter,value,ci95_low,ci95_high): the fitted mu(I)
+    with its bootstrap intervals, for the other drivers (the split-bottom
+    wedge's --fitted-law); the fit angles in a last row (value: the angles,
+    space-separated)."""
+    os.makedirs(os.path.dirname(path), exist_ok=True)
+    with open(path, "w") as f:
+        f.write("parameter,value,ci95_low,ci95_high\n")
+        for k in ("mu_s", "dmu", "I0"):
+            f.write(f"{k},{law[k]!r},{law['ci'][k][0]!r},{law['ci'][k][1]!r}\n")
+        f.write(f"fit_angles,{' '.join(f'{a:g}' for a in law['fit_angles'])},,\n")
+
+
 def pick_fit_angles(mode, bases):
     """(fit angles, stopped angles): the mode's fit angles that flow; if a
     stopped one leaves fewer than the mode asks for (3 in the full
@@ -732,6 +745,7 @@ def main():
     law["fit_angles"], law["arrested"] = fit_angles, stopped
     if stopped:
         log(f"  base flows stopped at {stopped} deg: not in the mu(I) fit, which uses {fit_angles} deg")
+    write_law(os.path.join(out, "fitted_law.csv"), law)
     log(f"  fitted mu(I): mu_s = {law['mu_s']:.4f}, dmu = {law['dmu']:.4f}, I0 = {law['I0']:.4f}")
 
     # Stage 3: the continuum chute per angle (default law, fitted law, and

@@ -62,6 +62,20 @@ def erfinv(y):
     return x
 
 
+# comparison.csv's column of each continuum model.
+COLUMNS = {"mu(I)": "continuum_mu", "nonlocal (NGF)": "continuum_nonlocal",
+           "mu(I) fitted": "continuum_mu_fitted", "nonlocal fitted": "continuum_nonlocal_fitted"}
+
+
+def read_fitted_law(path):
+    """{parameter: (value, ci95_low, ci95_high)} and "fit_angles" from a
+    fitted_law.csv of run_validation.py."""
+    rows = {r["parameter"]: r for r in read_csv(path)}
+    out = {k: tuple(float(rows[k][c]) for c in ("value", "ci95_low", "ci95_high")) for k in ("mu_s", "dmu", "I0")}
+    out["fit_angles"] = rows["fit_angles"]["value"]
+    return out
+
+
 def erf_fit(r, omega, band=0.05):
     """R_c, W of omega = 1/2 + 1/2 erf((r - R_c)/W), least squares in erfinv space."""
     r, omega = np.asarray(r), np.asarray(omega)
@@ -86,6 +100,10 @@ def main():
     ap.add_argument("--rate-check", type=float, default=None, metavar="OMEGA",
                     help="also run the DPM wedge at this Omega (same steps) into OUT/dpm_rate "
                          "and compare: omega(r)/Omega should not depend on Omega when slow")
+    ap.add_argument("--fitted-law", default=None, metavar="CSV",
+                    help="also the continuum with the mu(I) fitted on the DPM chute (fitted_law.csv "
+                         "of benchmarks/validation/run_validation.py), local and nonlocal "
+                         "(b = dmu/I0, the same A)")
     a = ap.parse_args()
     granflow = os.path.join(os.path.abspath(a.build), "granflow")
     out = os.path.abspath(a.out)
@@ -135,12 +153,22 @@ def main():
     f_top = (H_c - 0.75) / H_c
     print(f"continuum: H = {H_c:.3f}, phi = {phi:.3f}, walls at {R_i + R_F}, {R_o - R_F}",
           flush=True)
-    models = (("mu(I)", "continuum_wedge_cell.prm", "continuum"),
-              ("nonlocal (NGF)", "continuum_wedge_cell_nonlocal.prm", "continuum_nonlocal"))
+    models = [("mu(I)", "continuum_wedge_cell.prm", "continuum", []),
+              ("nonlocal (NGF)", "continuum_wedge_cell_nonlocal.prm", "continuum_nonlocal", [])]
+    fitted = read_fitted_law(a.fitted_law) if a.fitted_law else None
+    if fitted:
+        # The issue's "fitted rheology": the law fitted on the DPM chute's
+        # base flows, in the local law and in the nonlocal one (its mu_s and
+        # small-I slope b = dmu/I0; A stays the literature's).
+        models += [("mu(I) fitted", "continuum_wedge_cell.prm", "continuum_fitted",
+                    [f"Rheology/mu_I/{k}={fitted[k][0]!r}" for k in ("mu_s", "dmu", "I0")]),
+                   ("nonlocal fitted", "continuum_wedge_cell_nonlocal.prm", "continuum_nonlocal_fitted",
+                    [f"Rheology/nonlocal/mu_s={fitted['mu_s'][0]!r}",
+                     f"Rheology/nonlocal/b={fitted['dmu'][0] / fitted['I0'][0]!r}"])]
     t_cont = {}
-    for name, prm, sub in models:
+    for name, prm, sub, extra in models:
         print(f"continuum {name} ...", flush=True)
-        t_cont[name] = run([granflow, os.path.join(HERE, prm),
+        t_cont[name] = run([granflow, os.path.join(HERE, prm)] + [x for e in extra for x in ("--set", e)] + [
                             "--set", f"Geometry/Fill height={H_c}",
                             "--set", f"Geometry/Inner radius={R_i + R_F}",
                             "--set", f"Geometry/Outer radius={R_o - R_F}",
@@ -168,7 +196,7 @@ def main():
 
     # Continuum profiles (z_over_H columns), per model.
     cont = {}
-    for name, _, sub in models:
+    for name, _, sub, _ in models:
         rows = read_csv(os.path.join(out, sub, "omega_profiles.csv"))
         cols = [k for k in rows[0] if k.startswith("omega_z")]
         col_top = min(cols, key=lambda k: abs(float(k[7:]) - f_top))
@@ -199,8 +227,7 @@ def main():
             rms_mid=float(np.sqrt(np.mean((w_mid - np.interp(r_mid, rc, wc_mid)) ** 2))))
 
     with open(os.path.join(out, "comparison.csv"), "w") as f:
-        f.write("layer,quantity,dpm,dpm_ci95," + ",".join(
-            "continuum_" + n.split()[0].replace("(", "").replace(")", "") for n in res) + "\n")
+        f.write("layer,quantity,dpm,dpm_ci95," + ",".join(COLUMNS[n] for n in res) + "\n")
         for layer, fd in (("top", ft), ("mid", fm)):
             f.write(f"{layer},R_c,{fd[0]:.4f},{fd[1]:.4f}," +
                     ",".join(f"{v[layer][0]:.4f}" for v in res.values()) + "\n")
@@ -306,6 +333,14 @@ def main():
                 f"eps_hat 7e-3), walls at the rough layers' tops: r = {R_i + R_F:g} and "
                 f"{R_o - R_F:g}, bottom z = {R_F}, H = {H_c:.2f} (H/R_s = {H_c / R_s:.3f}), "
                 f"solid fraction {phi:.3f}.\n\n")
+        if fitted:
+            f.write(f"Fitted rheology ('fitted' columns; `--fitted-law {os.path.relpath(a.fitted_law, ROOT)}`): "
+                    "the mu(I) fitted on the DPM chute's base flows (fit angles "
+                    f"{fitted['fit_angles']} deg): " + ", ".join(
+                        f"{k} = {fitted[k][0]:.4f} [{fitted[k][1]:.4f}, {fitted[k][2]:.4f}]"
+                        for k in ("mu_s", "dmu", "I0")) +
+                    f" (95 % bootstrap intervals), in mu(I) and in the nonlocal model (its mu_s, "
+                    f"b = dmu/I0 = {fitted['dmu'][0] / fitted['I0'][0]:.3f}, the same A).\n\n")
         names = list(res)
         f.write("| layer | quantity | DPM (95 % CI) | " +
                 " | ".join(f"{n} | {n} - DPM (/ W_DPM)" for n in names) + " |\n")
