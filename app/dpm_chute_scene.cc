@@ -27,7 +27,9 @@ namespace granflow
                       "to the scene file, e.g. the peers' chute_settled.data");
     prm.declare_entry("Restart from", "", Anything(),
                       "Continue this checkpoint instead of reading the data file");
-    prm.declare_entry("Steps", "20000", Integer(0));
+    prm.declare_entry("Steps", "20000", Integer(0),
+                      "The step (the system's count) at which the run ends; a restart runs the "
+                      "steps still missing and continues flow.csv and the intruder time series");
     prm.declare_entry("Time step", "0", Double(0.), "0: t_c / 50");
     prm.declare_entry("Skin", "0.2", Double(0.), "Verlet-list skin [d_b]");
     prm.declare_entry("Repartition every", "0", Integer(0),
@@ -50,7 +52,8 @@ namespace granflow
     prm.enter_subsection("Intruders");
     prm.declare_entry("Intruders", "", Anything(),
                       "';'-separated specs, each 'S=2,D=1,M=1,mode=tethered,k=20,x=..,y=..,z=15' "
-                      "(mode: free | tethered | z_fixed | fixed)");
+                      "(mode: free | tethered | z_fixed | fixed); not read on a restart, which "
+                      "continues the checkpoint's intruders");
     prm.leave_subsection();
     prm.enter_subsection("Measurements");
     prm.declare_entry("Sample interval", "10", Integer(1));
@@ -90,6 +93,7 @@ namespace granflow
     s.data_file                       = resolve(prm.get("Data file"));
     s.restart_from                    = resolve(prm.get("Restart from"));
     s.n_steps                         = prm.get_integer("Steps");
+    s.end_at_step                     = true;
     s.chute.time_step                 = prm.get_double("Time step");
     s.chute.skin                      = prm.get_double("Skin");
     s.chute.max_overlap_fraction      = prm.get_double("Max overlap fraction");
@@ -106,10 +110,13 @@ namespace granflow
     s.chute.theta_degrees = prm.get_double("Inclination");
     s.chute.gravity       = prm.get_double("Gravity");
     prm.leave_subsection();
+    // A restart continues the checkpoint's intruders (and its chute and
+    // measurement settings): the scene's own list is not read then.
     prm.enter_subsection("Intruders");
-    for (const auto &spec : dealii::Utilities::split_string_list(prm.get("Intruders"), ';'))
-      if (!spec.empty())
-        s.intruders.push_back(dem::parse_intruder_spec(spec));
+    if (s.restart_from.empty())
+      for (const auto &spec : dealii::Utilities::split_string_list(prm.get("Intruders"), ';'))
+        if (!spec.empty())
+          s.intruders.push_back(dem::parse_intruder_spec(spec));
     prm.leave_subsection();
     prm.enter_subsection("Measurements");
     s.measurements.sample_interval    = prm.get_integer("Sample interval");

@@ -125,7 +125,7 @@ RunReport run(DemSystem &system, const RunOptions &options)
     system.setup();
   report.n_flowing = system.n_free_global();
   const std::uint64_t rebuilds0 = system.n_rebuilds();
-  if (options.csv)
+  if (options.csv && options.csv_header)
     write_csv_header(*options.csv);
   auto take = [&]() {
     report.samples.push_back(sample_flow(system));

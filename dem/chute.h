@@ -82,8 +82,10 @@ struct RunOptions
   std::uint64_t n_steps = 0;
   /// Sample every this many steps (and at the first and last step); 0: ends only.
   std::uint64_t sample_every = 0;
-  /// If set, samples are written as CSV (with a header line) as they are taken.
+  /// If set, samples are written as CSV (with a header line unless
+  /// csv_header is false: a continued file) as they are taken.
   std::ostream *csv = nullptr;
+  bool csv_header = true;
   /// Called after every step (measurements, e.g. IntruderMonitor::observe).
   std::function<void(const DemSystem &)> after_step;
   /// Checkpoint (checkpoint.h) every this many steps of the system's own step

@@ -2,6 +2,7 @@
 
 #include "dem/checkpoint.h"
 
+#include <algorithm>
 #include <fstream>
 #include <memory>
 #include <sstream>
@@ -11,6 +12,44 @@ namespace granflow::dem
 {
 namespace
 {
+// A restart continues a CSV output of the interrupted run: it keeps the
+// header and the rows before step `upto` (the first column; rows are in
+// step order, and a line cut short by the interruption has fewer fields, so
+// reading stops there), rewrites the file with them and opens it for
+// appending. False if there is no such file: then it is written anew.
+bool continue_csv(const std::string &path, std::uint64_t upto, std::ofstream &out)
+{
+  std::ifstream in(path);
+  std::string   header, line, kept;
+  if (!in || !std::getline(in, header))
+    return false;
+  const auto fields = std::count(header.begin(), header.end(), ',');
+  kept              = header + '\n';
+  while (std::getline(in, line))
+    {
+      if (std::count(line.begin(), line.end(), ',') != fields || line.back() == ',')
+        break;
+      std::uint64_t step = 0;
+      try
+        {
+          step = std::stoull(line.substr(0, line.find(',')));
+        }
+      catch (const std::exception &)
+        {
+          break;
+        }
+      if (step >= upto)
+        break;
+      kept += line + '\n';
+    }
+  in.close();
+  write_file_atomically(path, kept);
+  out.open(path, std::ios::app);
+  if (!out)
+    throw std::runtime_error("granflow::dem: cannot continue " + path);
+  return true;
+}
+
 void write_results(const ChuteSceneSettings &s, const IntruderMonitor &monitor)
 {
   if (!s.measurements_csv.empty())
@@ -105,13 +144,21 @@ ChuteSceneResult run_chute_scene(const ChuteSceneSettings &s, std::ostream *flow
 
   std::ofstream flow_file, timeseries_file;
   RunOptions opt;
-  opt.n_steps = s.n_steps;
+  const std::uint64_t at = system->steps_done();
+  if (s.end_at_step && s.n_steps < at)
+    throw std::invalid_argument("granflow::dem: the run ends at step " + std::to_string(s.n_steps) +
+                                ", before the checkpoint's step " + std::to_string(at));
+  opt.n_steps = s.end_at_step ? s.n_steps - at : s.n_steps;
   opt.sample_every = s.flow_sample_every;
   opt.progress_every = s.progress_every;
   opt.progress = log;
   if (!s.flow_csv.empty() && root)
     {
-      flow_file.open(s.flow_csv);
+      // The run samples its first state again: keep the rows before it.
+      if (result.restarted && continue_csv(s.flow_csv, at, flow_file))
+        opt.csv_header = false;
+      else
+        flow_file.open(s.flow_csv);
       if (!flow_file)
         throw std::runtime_error("granflow::dem: cannot write " + s.flow_csv);
       opt.csv = &flow_file;
@@ -122,10 +169,14 @@ ChuteSceneResult run_chute_scene(const ChuteSceneSettings &s, std::ostream *flow
     {
       if (!s.timeseries_csv.empty() && root)
         {
-          timeseries_file.open(s.timeseries_csv);
+          // Rows up to the checkpoint's own step came before it.
+          const bool continued =
+            result.restarted && continue_csv(s.timeseries_csv, at + 1, timeseries_file);
+          if (!continued)
+            timeseries_file.open(s.timeseries_csv);
           if (!timeseries_file)
             throw std::runtime_error("granflow::dem: cannot write " + s.timeseries_csv);
-          monitor.set_timeseries(&timeseries_file);
+          monitor.set_timeseries(&timeseries_file, continued);
         }
       if (!exchange)
         opt.after_step = [&](const DemSystem &sys) { monitor.observe(sys); };
@@ -155,6 +206,8 @@ ChuteSceneResult run_chute_scene(const ChuteSceneSettings &s, std::ostream *flow
     write_profile();
     if (timeseries_file.is_open())
       timeseries_file.flush();
+    if (flow_file.is_open())
+      flow_file.flush();
   };
 
   result.run = run(*system, opt);

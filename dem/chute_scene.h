@@ -35,8 +35,10 @@ struct ChuteSceneSettings
   /// not used; chute parameters, intruders and measurement options come from
   /// the checkpoint, output paths from these settings).
   std::string restart_from;
-  /// Steps to run in this invocation.
+  /// Steps to run in this invocation; with end_at_step, the system's step
+  /// count at which the run ends (a restart runs the steps still missing).
   std::uint64_t n_steps = 0;
+  bool end_at_step = false;
   ChuteParameters chute;
   std::vector<IntruderSpec> intruders;
   MeasurementOptions measurements;
@@ -47,7 +49,11 @@ struct ChuteSceneSettings
   std::uint64_t progress_every = 0;
   /// Output files; empty: not written (flow samples: to `flow_out` of
   /// run_chute_scene if given). Result files are rewritten atomically at
-  /// every checkpoint and at the end.
+  /// every checkpoint and at the end. A restart continues flow_csv and
+  /// timeseries_csv where its checkpoint left them (their rows up to the
+  /// checkpoint's step are kept, later ones dropped), so that an
+  /// interrupted and continued run writes the same files as a straight one
+  /// when the checkpoint interval is a multiple of flow_sample_every.
   std::string flow_csv;
   std::string measurements_csv;
   std::string profile_csv;

@@ -123,7 +123,12 @@ public:
 
   /// Optional per-sample rows (step, time, intruder, z, u_x, lag, F_cz, F_nz,
   /// F_tz, F_sp, Z); header written on the first sample.
-  void set_timeseries(std::ostream *out) { timeseries_ = out; }
+  /// header_written: the stream continues a file that has its header.
+  void set_timeseries(std::ostream *out, bool header_written = false)
+  {
+    timeseries_        = out;
+    timeseries_header_ = header_written;
+  }
 
   /// Long-format table, one row per intruder and quantity (see the README).
   void write_csv(std::ostream &out) const;

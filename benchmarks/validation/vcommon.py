@@ -3,6 +3,7 @@ chapter-5 / free-intruder stages): running a command with a log, CSV
 readers, confidence intervals, the mu(I) law."""
 import math
 import os
+import re
 import subprocess
 import sys
 import threading
@@ -57,22 +58,47 @@ def run_scene(args, scene, sets, d):
     return run(cmd, ROOT, os.path.join(d, "log.txt"))
 
 
+# Steps (10 time units) between the checkpoints of a dpm_chute run: a run
+# killed on the way (the end of a working session) continues from its last
+# one under --reuse, with the same output files as a straight run
+# (ctest dem.chute_scene_restart). A multiple of the scene's flow samples.
+CHECKPOINT_EVERY = 100000
+
+
 def run_dpm_chute(args, d, spec, steps, start, voronoi, theta=None):
     """One `granflow scenes/dpm_chute.prm` run from the peers' state into d
     (intruders `spec`, averaged from step `start`, Voronoi every `voronoi`
     steps, 0: none; theta: the inclination, None: the scene's 22 deg), or
-    its recorded wall time under --reuse."""
+    its recorded wall time under --reuse; under --reuse a run that was
+    interrupted continues from its checkpoint (its wall time is then the
+    continued part's, scaled to all the steps)."""
     os.makedirs(d, exist_ok=True)
+    ck = os.path.join(d, "checkpoint.bin")
     cmd = [os.path.join(args.build, "granflow"), os.path.join(ROOT, "scenes", "dpm_chute.prm"),
            "--set", f"Particles/Data file={os.path.join(args.peers, 'chute_settled.data')}",
            "--set", f"Particles/Steps={steps}", "--set", f"Intruders/Intruders={spec}",
            "--set", f"Measurements/Start step={start}", "--set", f"Measurements/Voronoi interval={voronoi}",
-           "--set", "Checkpoint/Every=0", "--set", f"Output/Directory={d}"]
+           "--set", f"Checkpoint/Every={CHECKPOINT_EVERY}", "--set", f"Output/Directory={d}"]
     if theta is not None:
         cmd += ["--set", f"Chute/Inclination={theta}"]
     n = data_file_particles(os.path.join(args.peers, "chute_settled.data"))
-    return cached(args, os.path.join(d, "wall_seconds.txt"),
-                  lambda: run(cmd, ROOT, os.path.join(d, "log.txt"), nice=args.nice), units=steps * n)
+
+    def go():
+        resumed = args.reuse and os.path.exists(ck)
+        logfile = os.path.join(d, "log.txt")
+        wall = run(cmd + (["--set", f"Particles/Restart from={ck}"] if resumed else []), ROOT, logfile,
+                   nice=args.nice)
+        if resumed:
+            with open(logfile) as f:
+                m = re.search(r"restarted from .* at step (\d+)", f.read())
+            at = int(m.group(1)) if m else 0
+            log(f"  {os.path.basename(d)}: continued from its checkpoint at step {at}")
+            wall *= steps / max(steps - at, 1)
+        if not args.keep and os.path.exists(ck):
+            os.remove(ck)
+        return wall
+
+    return cached(args, os.path.join(d, "wall_seconds.txt"), go, units=steps * n)
 
 
 def read_intruder_summary(path):

@@ -60,6 +60,15 @@ if(GRANFLOW_MPIEXEC AND EXISTS "${GRANFLOW_PEER_CHUTE_DIR}/chute_settled.data")
       PASS_REGULAR_EXPRESSION "PASS")
   endforeach()
   set_tests_properties(dem.chute_cg_profile_ranks PROPERTIES PROCESSORS 2)
+  # The chute scene interrupted (with the rows a killed run leaves after its
+  # last checkpoint) and continued from its checkpoint: the same intruders,
+  # profile, flow and time-series files as a straight run, ~12 s.
+  add_test(NAME dem.chute_scene_restart
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/chute_scene_restart.py
+      $<TARGET_FILE:granflow> ${PROJECT_SOURCE_DIR}/scenes ${GRANFLOW_PEER_CHUTE_DIR}
+      ${CMAKE_CURRENT_BINARY_DIR}/chute_scene_restart)
+  set_tests_properties(dem.chute_scene_restart PROPERTIES TIMEOUT 120 LABELS dem
+    PASS_REGULAR_EXPRESSION "all chute restart checks passed")
 endif()
 
 # The 3D plate-shear cell on 1 and 2 ranks (same trajectory to 6 digits over
