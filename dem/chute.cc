@@ -127,12 +127,12 @@ RunReport run(DemSystem &system, const RunOptions &options)
   const std::uint64_t rebuilds0 = system.n_rebuilds();
   if (options.csv && options.csv_header)
     write_csv_header(*options.csv);
-  auto take = [&]() {
+  auto take = [&](bool write = true) {
     report.samples.push_back(sample_flow(system));
-    if (options.csv)
+    if (options.csv && write)
       write_csv_row(*options.csv, report.samples.back());
   };
-  take();
+  take(options.csv_first);
   const auto t0 = std::chrono::steady_clock::now();
   if (options.checkpoint_every > 0 && options.checkpoint_path.empty())
     throw std::invalid_argument("granflow::dem: checkpoints requested without a path");
@@ -141,7 +141,9 @@ RunReport run(DemSystem &system, const RunOptions &options)
       system.step();
       if (options.after_step)
         options.after_step(system);
-      if ((options.sample_every > 0 && s % options.sample_every == 0) || s == options.n_steps)
+      // On the system's step count, so that a restart keeps the schedule.
+      if ((options.sample_every > 0 && system.steps_done() % options.sample_every == 0) ||
+          s == options.n_steps)
         take();
       if (options.checkpoint_every > 0 && system.steps_done() % options.checkpoint_every == 0)
         {

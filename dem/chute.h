@@ -80,12 +80,16 @@ FlowSample sample_flow(const DemSystem &system);
 struct RunOptions
 {
   std::uint64_t n_steps = 0;
-  /// Sample every this many steps (and at the first and last step); 0: ends only.
+  /// Sample every this many steps of the system's own count (and at the
+  /// first and last step); 0: ends only.
   std::uint64_t sample_every = 0;
   /// If set, samples are written as CSV (with a header line unless
   /// csv_header is false: a continued file) as they are taken.
   std::ostream *csv = nullptr;
   bool csv_header = true;
+  /// Whether the first state's sample goes to csv (a continued file: only
+  /// where a straight run would have sampled it).
+  bool csv_first = true;
   /// Called after every step (measurements, e.g. IntruderMonitor::observe).
   std::function<void(const DemSystem &)> after_step;
   /// Checkpoint (checkpoint.h) every this many steps of the system's own step

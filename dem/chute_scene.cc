@@ -154,9 +154,14 @@ ChuteSceneResult run_chute_scene(const ChuteSceneSettings &s, std::ostream *flow
   opt.progress = log;
   if (!s.flow_csv.empty() && root)
     {
-      // The run samples its first state again: keep the rows before it.
+      // Rows before the checkpoint's step stay; its own is written again
+      // where a straight run sampled it (the interrupted run's last row may
+      // be its end sample).
       if (result.restarted && continue_csv(s.flow_csv, at, flow_file))
-        opt.csv_header = false;
+        {
+          opt.csv_header = false;
+          opt.csv_first  = s.flow_sample_every > 0 && at % s.flow_sample_every == 0;
+        }
       else
         flow_file.open(s.flow_csv);
       if (!flow_file)

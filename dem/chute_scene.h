@@ -53,7 +53,7 @@ struct ChuteSceneSettings
   /// timeseries_csv where its checkpoint left them (their rows up to the
   /// checkpoint's step are kept, later ones dropped), so that an
   /// interrupted and continued run writes the same files as a straight one
-  /// when the checkpoint interval is a multiple of flow_sample_every.
+  /// (flow samples fall on the system's step count).
   std::string flow_csv;
   std::string measurements_csv;
   std::string profile_csv;

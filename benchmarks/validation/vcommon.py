@@ -61,7 +61,7 @@ def run_scene(args, scene, sets, d):
 # Steps (10 time units) between the checkpoints of a dpm_chute run: a run
 # killed on the way (the end of a working session) continues from its last
 # one under --reuse, with the same output files as a straight run
-# (ctest dem.chute_scene_restart). A multiple of the scene's flow samples.
+# (ctest dem.chute_scene_restart).
 CHECKPOINT_EVERY = 100000
 
 

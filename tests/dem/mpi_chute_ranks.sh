@@ -7,7 +7,8 @@
 #     restarted from its per-rank checkpoints ends in the same bytes as the
 #     uninterrupted run (so the fresh half also repeated it bit for bit);
 #  4. the same with a tethered intruder (gathered measurements, checkpoint
-#     payload): restarted and uninterrupted runs write identical results.
+#     payload): restarted and uninterrupted runs write identical results,
+#     the continued flow.csv and intruder time series included.
 # Usage: mpi_chute_ranks.sh GRANFLOW MPIEXEC DATA_FILE WORK_DIR
 set -euo pipefail
 granflow=$1 mpiexec=$2 data=$3 work=$4
@@ -47,7 +48,8 @@ ckpt=(--set "Checkpoint/Every=100000" --set "Particles/Repartition every=200")
 run 1 one
 run 2 two "${ckpt[@]}"
 run 2 half --set "Particles/Steps=300" "${ckpt[@]}"
-run 2 half --set "Particles/Steps=300" --set "Particles/Data file=" \
+# Steps: the system's step count at which the run ends (a restart runs the rest)
+run 2 half --set "Particles/Steps=600" --set "Particles/Data file=" \
   --set "Particles/Restart from=$work/half/checkpoint.bin" "${ckpt[@]}"
 /usr/bin/python3 "$here/compare_chute_ranks.py" one/flow.csv two/flow.csv
 for r in 0 1; do
@@ -59,9 +61,9 @@ echo "2 ranks: fresh half + restarted half == uninterrupted run, byte for byte"
 intruder=(--set "Intruders/Intruders=S=2,D=1,M=1,mode=tethered,k=20,z=15" --set "Particles/Steps=200")
 run 2 tether "${intruder[@]}" "${ckpt[@]}"
 run 2 tether_half "${intruder[@]}" --set "Particles/Steps=100" "${ckpt[@]}"
-run 2 tether_half --set "Particles/Steps=100" --set "Particles/Data file=" \
+run 2 tether_half --set "Particles/Steps=200" --set "Particles/Data file=" \
   --set "Particles/Restart from=$work/tether_half/checkpoint.bin" "${ckpt[@]}"
-for f in intruders.csv profile.csv checkpoint.bin.rank0 checkpoint.bin.rank1; do
+for f in intruders.csv profile.csv flow.csv intruder_timeseries.csv checkpoint.bin.rank0 checkpoint.bin.rank1; do
   cmp tether/$f tether_half/$f || { echo "tethered intruder: restarted $f differs" >&2; exit 1; }
 done
 grep -q '^0,2,1,1,tethered' tether/intruders.csv || { echo "no intruder results" >&2; exit 1; }
