@@ -513,7 +513,7 @@ def report(out, bases, ints, chute_law, plate_law, fit_name, models=None, chute_
     L += _size_scaling(ints)
     if chute_lift:
         L += _chute_lift_lines(ints, chute_lift)
-    plot_lift(out, ints)
+    plot_lift(out, ints, chute_lift)
     L.append("![plate lift](plate_lift.png)\n")
     if models:
         L += _model_section(ints, models, plate_law)
@@ -650,7 +650,9 @@ def _err(v):
     return np.nan_to_num(np.asarray(v, dtype=float), nan=0.0)
 
 
-def plot_lift(out, ints):
+def plot_lift(out, ints, chute_lift=None):
+    """Fig. 5.6's quantities; with chute_lift (report's), the chute's c_L
+    per intruder and its two fitted forms beside the plate's c_Lz."""
     fig, ax = plt.subplots(1, 3, figsize=(15, 4.3))
     for name, col in (("vertical", "C0"), ("horizontal", "C3")):
         rs = sorted([r for r in ints if r["name"] == name], key=lambda r: r["S"])
@@ -671,6 +673,17 @@ def plot_lift(out, ints):
         a.set_ylabel(yl, fontsize=8)
         a.legend(fontsize=7)
     ax[1].axhline(1, color="k", ls=":", lw=0.8)
+    if chute_lift:
+        for z0, mk in ((15.0, "s"), (23.0, "^")):
+            pts = [p for p in chute_lift.get("points", []) if abs(p[1] - z0) < 1e-6]
+            if pts:
+                ax[1].errorbar([p[0] + 0.04 for p in pts], [p[2] for p in pts], yerr=_err([p[3] for p in pts]),
+                               fmt=mk, mfc="none", color="k", label=f"chute, z0 = {z0:g} (c_L each asks for)")
+        Ss = np.linspace(1.0, 3.3, 50)
+        ax[1].plot(Ss, np.full_like(Ss, chute_lift["constant"][0]), "k--", lw=0.8, label="chute fit: constant c_L")
+        ax[1].plot(Ss, chute_lift["of_S"][0] * (1 - 1 / Ss), "k-.", lw=0.8, label="chute fit: C (1 - 1/S)")
+        ax[1].set_ylim(-4, 14)
+        ax[1].legend(fontsize=6)
     fig.suptitle("Plate shear, tethered intruders: lift against gdot deta/dz V_p (Fig. 5.6)")
     fig.tight_layout()
     fig.savefig(os.path.join(out, "plate_lift.png"), dpi=90)

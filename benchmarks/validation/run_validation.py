@@ -583,6 +583,18 @@ def fit_lift_scale(fit_set, unit_rows):
     return (num / den, 1.0 / math.sqrt(den)) if den > 0 else (float("nan"), float("nan"))
 
 
+def chute_lift_points(dpm_int, unit_rows):
+    """The constant c_L each chute intruder asks for on its own: its F_L over
+    the model's lift per unit c_L there, [(S, z0, c_L, 95 % half-width)]."""
+    out = []
+    for it in dpm_int:
+        r = min(unit_rows, key=lambda u: abs(u["S"] - it["S"]) + abs(u["z"] - it["z0"]))
+        m, c, _ = it["q"]["F_L_over_F_gz"]
+        if abs(r["FL"]) > 0:
+            out.append((it["S"], it["z0"], m / r["FL"], c / abs(r["FL"])))
+    return out
+
+
 def lift_form_lines(dpm_int, lift_forms, model_row):
     """Report lines: the DPM lift against the two fitted lift forms, per
     intruder in units of the DPM's 95 % half-width, and chi^2/dof of each
@@ -854,8 +866,10 @@ def main():
         plate_int = [plate_stage.analyse_intruder(r, plate_bases[r["name"]]) for r in plate_runs]
         plate_models = plate_stage.run_model(args, os.path.join(work, "plate_model"), plate_bases, plate_int,
                                              plate_law, c_L_fit)
+        chute_lift = {k: v[:2] for k, v in lift_forms.items()}
+        chute_lift["points"] = chute_lift_points(dpm_int, model_unit["rows"])
         extra += plate_stage.report(out, plate_bases, plate_int, law, plate_law, "vertical", plate_models,
-                                    {k: v[:2] for k, v in lift_forms.items()})
+                                    chute_lift)
         extra.append(f"(plate analysis {time.time() - t0:.1f} s)\n")
     if free_dpm:
         th_eff = math.degrees(math.atan(b0["bulk_ci"]["ratio"][0]))
