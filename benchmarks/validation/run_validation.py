@@ -162,28 +162,34 @@ def run_base_flow_segments(args, mode, theta, work):
         ckpt, wall = spin_up_until_steady(args, sp, theta, work)
         PROGRESS.replan(mode["segments"] * mode["seg_steps"] * n)
     elif sp > 0 and abs(theta - 22.0) > 1e-9:
-        ckpt = os.path.join(work, "spinup.ckpt")
-        wall += resumable(os.path.join(work, "spinup"), lambda: run(
-            [exe, data, str(sp), "--theta", str(theta), "--start", str(sp + 1), "--sample-every", "5000",
-             "--save", ckpt, "--out", os.path.join(work, "spinup")], work,
-            os.path.join(work, "spinup.log"), nice=args.nice), units=sp * n)
+        w, ckpt = chained_part(args, work, "spinup", [exe, data, str(sp), "--theta", str(theta), "--start",
+                                                      str(sp + 1), "--sample-every", "5000"], None, sp * n)
+        wall += w
     for k in range(mode["segments"]):
-        prefix = os.path.join(work, f"seg{k}")
-        nxt = os.path.join(work, f"seg{k}.ckpt")
-        cmd = [exe, data, str(mode["seg_steps"]), "--every", str(mode["cg_every"]), "--dz", str(mode["dz"]),
-               "--kernel", "heaviside", "--width", "0.5", "--sample-every", "500",
-               "--save", nxt, "--out", prefix, "--theta", str(theta), "--start", "0"]
-        if ckpt is not None:
-            # --start counts the system's own steps: CG from the segment's first step.
-            cmd += ["--restart", ckpt]
-        wall += resumable(prefix, lambda: run(cmd, work, prefix + ".log", nice=args.nice),
-                          units=mode["seg_steps"] * n)
-        drop(ckpt)
-        ckpt = nxt
+        # --start counts the system's own steps: CG from the segment's first step.
+        w, ckpt = chained_part(args, work, f"seg{k}",
+                               [exe, data, str(mode["seg_steps"]), "--every", str(mode["cg_every"]), "--dz",
+                                str(mode["dz"]), "--kernel", "heaviside", "--width", "0.5", "--sample-every",
+                                "500", "--theta", str(theta), "--start", "0"], ckpt, mode["seg_steps"] * n)
+        wall += w
         log(f"  base flow {theta:g} deg: segment {k + 1}/{mode['segments']} done ({wall:.0f} s)")
     if not args.keep:
         drop(ckpt)
     return wall
+
+
+def chained_part(args, work, name, cmd, ckpt, units):
+    """One part of a chain of granflow_dem_cg_chute runs: cmd continued from
+    the previous part's checkpoint ckpt (None: from the data file), stamped
+    (resumable) at WORK/NAME; its own checkpoint WORK/NAME.ckpt feeds the
+    next part, and ckpt is removed once it stands. Returns (wall, that
+    checkpoint)."""
+    prefix = os.path.join(work, name)
+    nxt = prefix + ".ckpt"
+    full = cmd + ["--save", nxt, "--out", prefix] + (["--restart", ckpt] if ckpt is not None else [])
+    wall = resumable(prefix, lambda: run(full, work, prefix + ".log", nice=args.nice), units=units)
+    drop(ckpt)
+    return wall, nxt
 
 
 def drop(ckpt):
@@ -219,18 +225,12 @@ def spin_up_until_steady(args, sp, theta, work):
     n = data_file_particles(data)
     wall, ckpt, t, u = 0.0, None, [], []
     for k in range(sp["max_chunks"]):
-        prefix = os.path.join(work, f"spin{k}")
-        nxt = prefix + ".ckpt"
         # No CG (it would start after the chunk's last step).
-        cmd = [exe, data, str(sp["chunk"]), "--theta", str(theta), "--start", str(2 ** 62),
-               "--sample-every", "5000", "--save", nxt, "--out", prefix]
-        if ckpt is not None:
-            cmd += ["--restart", ckpt]
-        wall += resumable(prefix, lambda: run(cmd, work, prefix + ".log", nice=args.nice),
-                          units=sp["chunk"] * n)
-        drop(ckpt)
-        ckpt = nxt
-        f = read_csv(prefix + "_flow.csv")
+        w, ckpt = chained_part(args, work, f"spin{k}", [exe, data, str(sp["chunk"]), "--theta", str(theta),
+                                                        "--start", str(2 ** 62), "--sample-every", "5000"],
+                               ckpt, sp["chunk"] * n)
+        wall += w
+        f = read_csv(os.path.join(work, f"spin{k}_flow.csv"))
         t.append(f["time"])
         u.append(f["mean_vx"])
         v = steadiness(t, u, sp["tol"])
