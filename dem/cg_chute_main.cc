@@ -18,6 +18,7 @@
 #include <iomanip>
 #include <iostream>
 #include <memory>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 
@@ -42,6 +43,8 @@ void usage()
        "                     PREFIX_box.csv, PREFIX_flow.csv, PREFIX_summary.txt\n"
        "  --replicate NX,NY  tile the periodic box NX x NY times (timing runs)\n"
        "  --save FILE        write a checkpoint (dem/checkpoint.h) at the end\n"
+       "  --save-data FILE   write the end state as a LAMMPS data file (atom_style sphere;\n"
+       "                     no contact history): a start for other runs at this state\n"
        "  --restart FILE     start from a checkpoint instead (DATA_FILE is then ignored;\n"
        "                     --start counts the system's own steps)\n";
 }
@@ -73,7 +76,8 @@ int main(int argc, char **argv)
   std::vector<std::string> pos;
   ChuteParameters chute;
   std::uint64_t start = 0, every = 50, voronoi_every = 0, sample_every = 1000;
-  std::string kernel = "heaviside", prefix = "cg_chute", save_path, restart_path;
+  std::string kernel = "heaviside", prefix = "cg_chute", save_path, save_data_path,
+              restart_path;
   double width = 0.5, dz = 0.1, box_h = 0.0;
   unsigned int nx = 1, ny = 1;
   try
@@ -111,6 +115,8 @@ int main(int argc, char **argv)
             prefix = v;
           else if (arg == "--save")
             save_path = v;
+          else if (arg == "--save-data")
+            save_data_path = v;
           else if (arg == "--restart")
             restart_path = v;
           else if (arg == "--replicate")
@@ -254,6 +260,16 @@ int main(int argc, char **argv)
 
       if (!save_path.empty())
         write_checkpoint(save_path, sys);
+      if (!save_data_path.empty())
+        {
+          std::ostringstream o;
+          write_lammps_data(o, lammps_data_from_particles(
+                                 p, sys.n_owned(), sys.domain(),
+                                 "granflow_dem_cg_chute end state, step " +
+                                   std::to_string(sys.steps_done()) + ", theta " +
+                                   std::to_string(chute.theta_degrees)));
+          write_file_atomically(save_data_path, o.str());
+        }
       std::ofstream prof(prefix + "_profile.csv");
       profile.write_csv(prof);
       if (box_avg)
@@ -262,7 +278,9 @@ int main(int argc, char **argv)
           cg::write_csv(bo, box->grid(), box_avg->mean());
         }
       std::ofstream sum(prefix + "_summary.txt");
-      const double fps = n_flow * static_cast<double>(n_steps) / step_seconds;
+      // (0 steps: a conversion of a checkpoint to a data file, no rate)
+      const double fps =
+        step_seconds > 0.0 ? n_flow * static_cast<double>(n_steps) / step_seconds : 0.0;
       sum << "n_flowing " << n_flow << "\n"
           << "n_fixed " << p.size() - n_flow << "\n"
           << "box_x " << sys.domain().length(0) << "\nbox_y " << sys.domain().length(1) << "\n"
@@ -270,7 +288,7 @@ int main(int argc, char **argv)
           << "steps " << n_steps << "\nfirst_step " << step0 << "\nfinal_time " << sys.time() << "\n"
           << "step_seconds " << step_seconds << "\n"
           << "flowing_particle_steps_per_second " << fps << "\n"
-          << "seconds_per_step " << step_seconds / n_steps << "\n"
+          << "seconds_per_step " << (n_steps ? step_seconds / n_steps : 0.0) << "\n"
           << "cg_kernel " << kernel << "\ncg_width " << width << "\n"
           << "cg_start_step " << start << "\ncg_every " << every << "\n"
           << "cg_snapshots " << profile.n_snapshots() << "\n"

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <fstream>
+#include <iomanip>
+#include <numeric>
 #include <sstream>
 #include <stdexcept>
 #include <unordered_map>
@@ -211,5 +213,57 @@ std::vector<double> species_masses_from_lammps(const LammpsData &data)
   for (std::size_t s = 0; s < sum.size(); ++s)
     sum[s] = count[s] ? sum[s] / count[s] : 1.0;
   return sum;
+}
+
+LammpsData lammps_data_from_particles(const ParticleState &p, std::size_t n, const Domain &domain,
+                                      const std::string &title)
+{
+  const double pi = 3.14159265358979323846;
+  if (n > p.size())
+    throw std::invalid_argument("granflow::dem: lammps_data_from_particles: n > particles");
+  LammpsData data;
+  data.title = title;
+  data.lo = domain.lo;
+  data.hi = domain.hi;
+  std::vector<std::size_t> order(n);
+  std::iota(order.begin(), order.end(), std::size_t{0});
+  std::sort(order.begin(), order.end(),
+            [&](std::size_t a, std::size_t b) { return p.id[a] < p.id[b]; });
+  for (const std::size_t i : order)
+    {
+      LammpsAtom a;
+      a.id = p.id[i];
+      a.type = static_cast<int>(p.species[i]) + 1;
+      a.diameter = 2.0 * p.radius[i];
+      a.density = p.mass[i] / (pi / 6.0 * a.diameter * a.diameter * a.diameter);
+      a.position = p.position[i];
+      domain.wrap(a.position);
+      a.velocity = p.velocity[i];
+      a.angular_velocity = p.angular_velocity[i];
+      data.n_atom_types = std::max(data.n_atom_types, a.type);
+      data.atoms.push_back(a);
+    }
+  return data;
+}
+
+void write_lammps_data(std::ostream &out, const LammpsData &data)
+{
+  out << (data.title.empty() ? std::string("LAMMPS data file (granflow)") : data.title) << "\n\n"
+      << data.atoms.size() << " atoms\n"
+      << data.n_atom_types << " atom types\n\n"
+      << std::setprecision(17);
+  const char *axes[3] = {"xlo xhi", "ylo yhi", "zlo zhi"};
+  for (int d = 0; d < 3; ++d)
+    out << data.lo[d] << " " << data.hi[d] << " " << axes[d] << "\n";
+  out << "\nAtoms # sphere\n\n";
+  for (const auto &a : data.atoms)
+    out << a.id << " " << a.type << " " << a.diameter << " " << a.density << " " << a.position.x
+        << " " << a.position.y << " " << a.position.z << " " << a.image[0] << " " << a.image[1]
+        << " " << a.image[2] << "\n";
+  out << "\nVelocities\n\n";
+  for (const auto &a : data.atoms)
+    out << a.id << " " << a.velocity.x << " " << a.velocity.y << " " << a.velocity.z << " "
+        << a.angular_velocity.x << " " << a.angular_velocity.y << " " << a.angular_velocity.z
+        << "\n";
 }
 } // namespace granflow::dem

@@ -51,6 +51,19 @@ ParticleState particles_from_lammps(const LammpsData &data, const std::vector<in
 /// pair constants (fixed particles included: their mass in the file is the
 /// one the peers use, 1 for the chute base).
 std::vector<double> species_masses_from_lammps(const LammpsData &data);
+
+/// The first `n` particles of `p` (a system's owned ones) in the box of
+/// `domain` as LAMMPS data, the inverse of particles_from_lammps: type =
+/// species + 1, density from mass and diameter, positions mapped into the
+/// periodic box (image flags 0), atoms in id order. A data file carries no
+/// contact history (the peers' file has none either), so a run started from
+/// it begins with fresh tangential springs.
+LammpsData lammps_data_from_particles(const ParticleState &p, std::size_t n, const Domain &domain,
+                                      const std::string &title);
+
+/// Writes `data` as a data file that read_lammps_data (and LAMMPS's
+/// read_data, atom_style sphere) reads back exactly (17 significant digits).
+void write_lammps_data(std::ostream &out, const LammpsData &data);
 } // namespace granflow::dem
 
 #endif

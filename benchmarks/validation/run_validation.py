@@ -132,7 +132,15 @@ def run_base_flow(args, mode, theta, work):
         if not np.allclose(sg["prof"]["z"][:n], segs[0]["prof"]["z"][:n]):
             raise RuntimeError(f"{work}: the CG segments' depth grids differ")
         sg["prof"] = {k: v[:n] for k, v in sg["prof"].items()}
-    return dict(theta=theta, segments=segs, wall=wall, spinup=spinup_record(work))
+    steady = os.path.join(work, STEADY_DATA)
+    return dict(theta=theta, segments=segs, wall=wall, spinup=spinup_record(work),
+                steady_data=steady if os.path.exists(steady) else None)
+
+
+# A spin-up until steady leaves its end state as a LAMMPS data file: the
+# start of other DPM runs in this steady flow (the trend stage's steady
+# angle pairs), which then need no spin-up of their own.
+STEADY_DATA = "steady_state.data"
 
 
 def spinup_record(work):
@@ -239,6 +247,11 @@ def spin_up_until_steady(args, sp, theta, work):
         if v["status"] != "relaxing":
             break
     v.update(chunks=k + 1, steps=(k + 1) * sp["chunk"], time=float(t[-1][-1] - t[0][0]), tol=sp["tol"])
+    # The end state as a data file (a zero-step run from the checkpoint).
+    prefix = os.path.join(work, "steady_state")
+    resumable(prefix, lambda: run([exe, data, "0", "--theta", str(theta), "--start", str(2 ** 62), "--restart",
+                                   ckpt, "--save-data", os.path.join(work, STEADY_DATA), "--out", prefix],
+                                  work, prefix + ".log", nice=args.nice))
     with open(os.path.join(work, "spinup.txt"), "w") as fo:
         for key, val in v.items():
             fo.write(f"{key} {val}\n")
@@ -704,6 +717,11 @@ def main():
     tmode = dict(trend_stage.TREND_MODES["full" if name == "full" else "medium"])
     if args.angles and name != "full":
         tmode["runs"] = trend_stage.STEADY_RUNS + tmode["runs"]
+    # Base flows spun up until steady: the steady angle pairs start from
+    # their end state (STEADY_DATA), last in the queue (they wait for it).
+    tmode["steady_from_base"] = isinstance(mode["spinup"], dict)
+    if tmode["steady_from_base"]:
+        tmode["runs"] = sorted(tmode["runs"], key=lambda r: "spinup" in r)
     tmode = trend_stage.scale_mode(tmode, args.scale)
     t_start = time.time()
     log(f"validation ({name}): DPM base flow at {mode['angles']} deg, "
@@ -717,16 +735,27 @@ def main():
             PROGRESS.plan(key, *work_range)
             return pool.submit(PROGRESS.run, key, fn, *a)
 
+        # The fit angles first: the fitted law, and all that uses it, needs
+        # only them, so an interrupted --full run has them soonest.
         bf_f = {th: submit(f"base {th:g}", base_flow_work(mode, th, n), run_base_flow, args, mode, th,
                            os.path.join(work, f"base_{th:g}"))
-                for th in mode["angles"]}
+                for th in sorted(mode["angles"], key=lambda th: th not in mode["fit_angles"])}
         in_f = [submit(r["name"], (mode["intruder_steps"] * n,), run_dpm_intruders, args, mode, r,
                        os.path.join(work, "intruders"))
                 for r in mode["intruder_runs"]]
         # Chapter-5 plate shear and free intruders (medium, full): after the
         # chute runs in the queue, longest first.
+        def steady_start(theta):
+            """The data file of the steady base flow at theta (waits for it)."""
+            res = bf_f[theta].result()
+            if res["steady_data"] is None:
+                raise RuntimeError(f"base flow {theta:g} deg has no {STEADY_DATA} (its spin-up ran before "
+                                   "it was written): remove its spin*.wall stamps to spin it up again")
+            return res["steady_data"], res["spinup"]
+
         tr_f = [submit("trend " + r["name"], (trend_stage.run_steps(tmode, r) * n,), trend_stage.run_dpm,
-                       args, tmode, r, os.path.join(work, "trends"))
+                       args, tmode, r, os.path.join(work, "trends"),
+                       steady_start if trend_stage.from_base(tmode, r) else None)
                 for r in tmode["runs"]] if "trends" in stages else []
         fr_f = [submit("free " + r["name"], (fmode["steps"] * n,), free_stage.run_dpm, args, fmode, r,
                        os.path.join(work, "free"))
@@ -737,7 +766,7 @@ def main():
         pi_f = [submit(f"plate {c} S {S:g}", (plate_stage.intruder_work(pmode),), plate_stage.run_intruder,
                        args, pmode, c, S, os.path.join(work, "plate"))
                 for c in plate_stage.CONFIGS for S in pmode["S"]] if "plate" in stages else []
-        bases = {th: analyse_base_flow(f.result()) for th, f in bf_f.items()}
+        bases = {th: analyse_base_flow(f.result()) for th, f in sorted(bf_f.items())}
         dpm_int = [it for f in in_f for it in f.result()]
         free_dpm = [it for f in fr_f for it in free_stage.analyse_dpm(f.result(), fmode)]
         trend_dpm = [it for f in tr_f for it in trend_stage.analyse(f.result(), tmode)]

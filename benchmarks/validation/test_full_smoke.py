@@ -2,7 +2,8 @@
 """The full version's whole path at 1/500 of its steps (ctest
 `validation_full_smoke`, ~2 min on 2 cores): the seven angles' spin-up
 until steady and CG segments, the 3-parameter mu(I) fit and its bootstrap,
-both lift forms, the plate, free-intruder and trend stages, and every
+both lift forms, the plate, free-intruder and trend stages (the steady
+angle pairs from the base flows' steady states), and every
 report section and file. The numbers of so short a run mean nothing; what
 is tested is that a --full run, which takes hours, does not fail in its
 report, and that `--reuse --report-only` rebuilds the same tables from the
@@ -54,6 +55,12 @@ def main():
     for s in ("Two forms of the viscosity-gradient lift", "One c_L(S) for the chute and the plate cell",
               "95 % intervals in brackets: parametric bootstrap"):
         expect(s in report, f"the report has '{s}'")
+    # The steady angle pairs start from the base flows' steady end states.
+    expect("Inclination in the steady base flows" in report,
+           "the steady 24/26-degree trend pairs ran in the base flows' steady state")
+    for th in ("24", "26"):
+        expect(os.path.isfile(os.path.join(out, "runs_full", f"base_{th}", "steady_state.data")),
+               f"base flow {th} deg left its steady state as a data file")
     for f in FILES:
         p = os.path.join(out, f)
         expect(os.path.isfile(p) and os.path.getsize(p) > 0, f"{f} written")

@@ -15,8 +15,10 @@ D = 1, k_s = 20 intruders, two per run 10 d apart in x:
     averaged during a spin-up at the new angle. The flow there still
     accelerates; the report gives its drift, so the comparison is at the
     flow state the run reached, not at a steady state. STEADY_RUNS repeat
-    the 24- and 26-degree pairs after a 2.7 M-step spin-up (steady flow;
-    --full, and --medium with --angles).
+    the 24- and 26-degree pairs in steady flow: --full starts them from the
+    end state of the base flow's spin-up until steady at that angle (the
+    flow section 1 measures), --medium with --angles after a 2.7 M-step
+    spin-up of their own.
 
 Intervals (95 %): z, F_c, F_nz, F_tz and the lag from 8 consecutive blocks
 of the intruder time series (vcommon.block_ci: the forces stay correlated
@@ -70,10 +72,13 @@ _RUNS = [
     dict(name="S2p4_theta26_pair_z15", theta=26.0, spec=_pair(15, 15), sets=["angle"]),
 ]
 
-# The 24- and 26-degree pairs again after a spin-up of 2.7 M steps (270
-# time units, ~3 relaxation times of the flowing <u_x>, measured tau ~ 90 on
-# the runs above): Fig. A.1a in a (nearly) steady flow. Part of --full, and
-# of --medium with --angles.
+# The 24- and 26-degree pairs again in (nearly) steady flow: Fig. A.1a.
+# --full: from the steady state of the base flow at that angle (from_base;
+# its spin-up ran until steady, run_validation.STEADY_DATA), so the pairs
+# sit in the flow that section 1 measures and cost no spin-up of their own.
+# --medium --angles (base flows with a short fixed spin-up): after a spin-up
+# of 2.7 M steps (270 time units, ~3 relaxation times of the flowing <u_x>,
+# measured tau ~ 90 on the runs above).
 STEADY_RUNS = [
     dict(name="S2p4_theta24_steady_pair_z15", theta=24.0, spec=_pair(15, 15), sets=["angle_steady"],
          spinup=2700000),
@@ -103,7 +108,15 @@ def scale_mode(tm, scale):
     return tm
 
 
+def from_base(tm, r):
+    """Whether run r starts from the steady base flow's state (STEADY_RUNS
+    under --full) instead of the peers' state."""
+    return "spinup" in r and tm.get("steady_from_base", False)
+
+
 def _spinup(tm, r):
+    if from_base(tm, r):
+        return 0
     if "spinup" in r:
         return r["spinup"]
     return tm["spinup"] if abs(r["theta"] - 22.0) > 1e-9 else 0
@@ -114,12 +127,22 @@ def run_steps(tm, r):
     return tm["steps"] + _spinup(tm, r)
 
 
-def run_dpm(args, tm, r, work):
+def run_dpm(args, tm, r, work, steady_start=None):
+    """One trend run; steady_start(theta) -> (data file, base spin-up record)
+    for a run from the steady base flow (from_base), waiting for it."""
     spin = _spinup(tm, r)
     d = os.path.join(work, r["name"])
-    wall = run_dpm_chute(args, d, r["spec"], tm["steps"] + spin, tm["start"] + spin, tm["voronoi"], r["theta"])
+    data, base_spin = steady_start(r["theta"]) if steady_start is not None else (None, None)
+    wall = run_dpm_chute(args, d, r["spec"], tm["steps"] + spin, tm["start"] + spin, tm["voronoi"], r["theta"],
+                         data=data)
     log(f"  DPM trend intruders {r['name']} done ({wall:.0f} s)")
-    return dict(run=r, dir=d, wall=wall, spinup=spin)
+    # spinup: steps before the intruders' run; a run from the base flow's
+    # steady state had that base flow's spin-up before it.
+    if base_spin is not None:
+        spin_before = int(float(base_spin["steps"]))
+    else:
+        spin_before = spin
+    return dict(run=r, dir=d, wall=wall, spinup=spin, spinup_before=spin_before, from_base=data is not None)
 
 
 def _flow_state(d, start_step):
@@ -157,7 +180,8 @@ def analyse(res, tm):
                         phi_bulk=q["phi_bulk"][0],
                         Fc=Fc, FL=(Fc[0] - Fb[0], math.hypot(Fc[1], Fb[1])), Fb=Fb,
                         Fnz=ratio("F_nz"), Ftz=ratio("F_tz"), lag=blk["lag_x"][:2],
-                        r1=blk["F_cz"][2], flow=flow, wall=res["wall"], spinup=res["spinup"]))
+                        r1=blk["F_cz"][2], flow=flow, wall=res["wall"], spinup=res["spinup"],
+                        spinup_before=res["spinup_before"], from_base=res["from_base"]))
     return out
 
 
@@ -346,10 +370,14 @@ def report(out, ints, models, tm, base_note, fit_angles):
     steady = _group(ints, "angle_steady")
     by_theta_steady = {}
     if steady:
-        spin = max(it["spinup"] for it in steady)
-        by_theta_steady = angle_table(
-            steady + [it for it in an if it["theta"] == 22.0],
-            f"### Inclination after a {spin}-step spin-up ({spin / 1e4:g} time units; 22 deg: the pair above)")
+        spin = max(it["spinup_before"] for it in steady)
+        if all(it["from_base"] for it in steady):
+            title = (f"### Inclination in the steady base flows (from the end state of the section-1 base "
+                     f"flow's spin-up until steady at that angle, up to {spin} steps; 22 deg: the pair above)")
+        else:
+            title = (f"### Inclination after a {spin}-step spin-up ({spin / 1e4:g} time units; 22 deg: the "
+                     "pair above)")
+        by_theta_steady = angle_table(steady + [it for it in an if it["theta"] == 22.0], title)
     L.append("![Fig. A.1](fig_A1.png)")
     L.append("")
     # Fig. 2.4a: phi_p of one S collapses across friction, depth and angle

@@ -65,8 +65,9 @@ def run_scene(args, scene, sets, d):
 CHECKPOINT_EVERY = 100000
 
 
-def run_dpm_chute(args, d, spec, steps, start, voronoi, theta=None):
-    """One `granflow scenes/dpm_chute.prm` run from the peers' state into d
+def run_dpm_chute(args, d, spec, steps, start, voronoi, theta=None, data=None):
+    """One `granflow scenes/dpm_chute.prm` run from the peers' state (or the
+    LAMMPS data file `data`) into d
     (intruders `spec`, averaged from step `start`, Voronoi every `voronoi`
     steps, 0: none; theta: the inclination, None: the scene's 22 deg), or
     its recorded wall time under --reuse; under --reuse a run that was
@@ -74,14 +75,15 @@ def run_dpm_chute(args, d, spec, steps, start, voronoi, theta=None):
     continued part's, scaled to all the steps)."""
     os.makedirs(d, exist_ok=True)
     ck = os.path.join(d, "checkpoint.bin")
+    data = data or os.path.join(args.peers, "chute_settled.data")
     cmd = [os.path.join(args.build, "granflow"), os.path.join(ROOT, "scenes", "dpm_chute.prm"),
-           "--set", f"Particles/Data file={os.path.join(args.peers, 'chute_settled.data')}",
+           "--set", f"Particles/Data file={data}",
            "--set", f"Particles/Steps={steps}", "--set", f"Intruders/Intruders={spec}",
            "--set", f"Measurements/Start step={start}", "--set", f"Measurements/Voronoi interval={voronoi}",
            "--set", f"Checkpoint/Every={CHECKPOINT_EVERY}", "--set", f"Output/Directory={d}"]
     if theta is not None:
         cmd += ["--set", f"Chute/Inclination={theta}"]
-    n = data_file_particles(os.path.join(args.peers, "chute_settled.data"))
+    n = data_file_particles(data)
 
     def go():
         resumed = args.reuse and os.path.exists(ck)

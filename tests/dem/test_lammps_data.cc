@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <sstream>
@@ -114,4 +115,49 @@ TEST(LammpsData, PeerChuteMatchesLammpsTrajectory)
   EXPECT_NEAR(s.rotational_energy / 177.2817312512, 1.0, 1e-6);
   EXPECT_NEAR(s.mean_vx / 2.7624996500792, 1.0, 1e-7);
   EXPECT_NEAR(s.z_top / 31.606511097426, 1.0, 1e-7);
+}
+
+// The data file a run writes (granflow_dem_cg_chute --save-data) is the
+// state it had: every atom reads back with the same id, type, size, mass,
+// position (mapped into the periodic box) and velocities.
+TEST(LammpsData, WrittenStateReadsBack)
+{
+  std::istringstream in(small_file);
+  const LammpsData d = read_lammps_data(in, "small");
+  ParticleState p = particles_from_lammps(d, {2});
+  p.position[2].x += 20.0; // one box length out in x: written back inside
+  p.position[0].y -= 8.9;
+  Domain box;
+  box.lo = d.lo;
+  box.hi = d.hi;
+  box.periodic = {{true, true, false}};
+  std::ostringstream out;
+  write_lammps_data(out, lammps_data_from_particles(p, p.size(), box, "round trip"));
+  std::istringstream back_in(out.str());
+  const LammpsData back = read_lammps_data(back_in, "written");
+  EXPECT_EQ(back.title, "round trip");
+  EXPECT_EQ(back.n_atom_types, 2);
+  EXPECT_EQ(back.hi.z, d.hi.z);
+  ASSERT_EQ(back.atoms.size(), 3u);
+  const std::int64_t ids[3] = {1, 7, 6012}; // id order
+  for (std::size_t k = 0; k < 3; ++k)
+    {
+      const LammpsAtom &b = back.atoms[k];
+      const auto it = std::find_if(d.atoms.begin(), d.atoms.end(),
+                                   [&](const LammpsAtom &a) { return a.id == b.id; });
+      ASSERT_EQ(b.id, ids[k]);
+      ASSERT_NE(it, d.atoms.end());
+      EXPECT_EQ(b.type, it->type);
+      EXPECT_EQ(b.diameter, it->diameter);
+      EXPECT_DOUBLE_EQ(b.mass(), it->mass());
+      EXPECT_EQ(b.position.x, it->position.x) << b.id;
+      EXPECT_NEAR(b.position.y, it->position.y, 1e-14) << b.id;
+      EXPECT_EQ(b.position.z, it->position.z);
+      EXPECT_EQ(b.velocity.x, it->velocity.x);
+      EXPECT_EQ(b.angular_velocity.z, it->angular_velocity.z);
+    }
+  // Fixed base particles stay fixed when read with the same fixed types.
+  const ParticleState q = particles_from_lammps(back, {2});
+  EXPECT_EQ(q.n_free(), 2u);
+  EXPECT_EQ(q.fixed[2], 1);
 }
