@@ -735,6 +735,14 @@ def main():
             PROGRESS.plan(key, *work_range)
             return pool.submit(PROGRESS.run, key, fn, *a)
 
+        def steady_start(theta):
+            """The data file of the steady base flow at theta (waits for it)."""
+            res = bf_f[theta].result()
+            if res["steady_data"] is None:
+                raise RuntimeError(f"base flow {theta:g} deg has no {STEADY_DATA} (its spin-up ran before "
+                                   "it was written): remove its spin*.wall stamps to spin it up again")
+            return res["steady_data"], res["spinup"]
+
         # The fit angles first: the fitted law, and all that uses it, needs
         # only them, so an interrupted --full run has them soonest.
         bf_f = {th: submit(f"base {th:g}", base_flow_work(mode, th, n), run_base_flow, args, mode, th,
@@ -745,14 +753,6 @@ def main():
                 for r in mode["intruder_runs"]]
         # Chapter-5 plate shear and free intruders (medium, full): after the
         # chute runs in the queue, longest first.
-        def steady_start(theta):
-            """The data file of the steady base flow at theta (waits for it)."""
-            res = bf_f[theta].result()
-            if res["steady_data"] is None:
-                raise RuntimeError(f"base flow {theta:g} deg has no {STEADY_DATA} (its spin-up ran before "
-                                   "it was written): remove its spin*.wall stamps to spin it up again")
-            return res["steady_data"], res["spinup"]
-
         tr_f = [submit("trend " + r["name"], (trend_stage.run_steps(tmode, r) * n,), trend_stage.run_dpm,
                        args, tmode, r, os.path.join(work, "trends"),
                        steady_start if trend_stage.from_base(tmode, r) else None)
