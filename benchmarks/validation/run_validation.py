@@ -410,14 +410,21 @@ def fit_law(points, n_angles):
     # angles the law interpolates them. If the points are not monotone in I
     # (short, noisy runs) no such law exists: fall back to the I0-only fit.
     x0 = [DEFAULT_LAW[k] for k in ("mu_s", "dmu", "I0")]
-    res = optimize.least_squares(lambda q: mu_law(I, *q) - mu, x0,
-                                 bounds=([0.0, 0.0, 1e-4], [2.0, 2.0, 10.0]), max_nfev=2000)
+    lo, hi = [0.0, 0.0, 1e-4], [2.0, 2.0, 10.0]
+    res = optimize.least_squares(lambda q: mu_law(I, *q) - mu, x0, bounds=(lo, hi), max_nfev=2000)
     mono = np.all(np.diff(mu[np.argsort(I)]) > 0)
     if not res.success or not mono:
         one = fit_law(points, 1)
         one["fitted"] += (f"; the 3-parameter fit failed ({'points not monotone in I' if not mono else res.message})")
         return one
-    return dict(mu_s=float(res.x[0]), dmu=float(res.x[1]), I0=float(res.x[2]),
+    # A parameter on (within 0.1 % of the range of) its bound is not
+    # determined by the points: where mu(I) is still straight over the
+    # measured I (no sign of the saturation at mu_2 = mu_s + dmu), dmu and I0
+    # run off together and only mu_s and the slope over that range are fixed.
+    at_bound = [k for k, v, a, b in zip(("mu_s", "dmu", "I0"), res.x, lo, hi)
+                if min(v - a, b - v) <= 1e-3 * (b - a)]
+    return dict(mu_s=float(res.x[0]), dmu=float(res.x[1]), I0=float(res.x[2]), at_bound=at_bound,
+                bounds=dict(zip(("mu_s", "dmu", "I0"), zip(lo, hi))),
                 fitted=f"mu_s, dmu, I0 (least squares on {len(I)} angles, rms {np.sqrt(np.mean(res.fun ** 2)):.2g})")
 
 
@@ -471,18 +478,28 @@ def law_band_width(law, bases, mode):
     return float(np.max(hi[sel] - lo[sel])) if sel.any() else float("nan")
 
 
+def law_slope(law, i_lo, i_hi):
+    """The mean slope of mu(I) between I = i_lo and i_hi."""
+    return float((mu_law(i_hi, law["mu_s"], law["dmu"], law["I0"]) - mu_law(i_lo, law["mu_s"], law["dmu"], law["I0"]))
+                 / (i_hi - i_lo)) if i_hi > i_lo else float("nan")
+
+
 def law_intervals(points, n_angles, draws=400, seed=1):
     """95 % intervals of the fitted mu(I) parameters: a parametric bootstrap
     that redraws every fit point (I, mu) from normals with its 95 %
     half-widths and refits (fit_law). points: ((I, ci), (mu, ci)) per angle.
-    Returns ({parameter: (2.5 %, 97.5 %), "band": (2.5 %, 97.5 %) of
+    Returns ({parameter: (2.5 %, 97.5 %), "slope": the same of the law's
+    mean slope between the smallest and the largest I of the points
+    (determined where dmu and I0 are not), "band": (2.5 %, 97.5 %) of
     mu(I_GRID)}, share of the draws whose 3-parameter fit failed and fell
     back, which are left out)."""
     rng = np.random.default_rng(seed)
-    got, failed, curves = {k: [] for k in ("mu_s", "dmu", "I0")}, 0, []
+    i_lo, i_hi = min(I for (I, _), _ in points), max(I for (I, _), _ in points)
+    got, failed, curves = {k: [] for k in ("mu_s", "dmu", "I0", "slope")}, 0, []
     for _ in range(draws):
         pts = [(rng.normal(I, cI / 1.96), rng.normal(m, cm / 1.96)) for (I, cI), (m, cm) in points]
         lw = fit_law(pts, n_angles)
+        lw["slope"] = law_slope(lw, i_lo, i_hi)
         if "failed" in lw["fitted"] or not all(math.isfinite(lw[k]) for k in got):
             failed += 1
             continue
@@ -1113,6 +1130,17 @@ def write_report(out, name, mode, bases, law, cont, dpm_int, c_fit, c_fit_ci, c_
                 "each other: the curve is better determined than each parameter (its 95 % band, `mu_I.png`, is "
                 f"{law_band_width(law, bases, mode):.3f} wide at most over the fit angles' I)"
                 if "least squares" in law["fitted"] else "") + ".\n")
+    if law.get("at_bound"):
+        Is = [bases[th]["bulk_ci"]["I_zz"][0] for th in law["fit_angles"]]
+        sl = law["ci"]["slope"]
+        L.append("- On its bound: " + ", ".join(
+            f"{k} = {law[k]:.4g} (bounds {law['bounds'][k][0]:g}, {law['bounds'][k][1]:g})" for k in law["at_bound"])
+            + f". Over the fit angles' I_zz = {min(Is):.3f}-{max(Is):.3f} the DPM mu(I) shows no saturation towards "
+            "mu_2 = mu_s + dmu, so these angles do not determine mu_2 (dmu and I0 trade off without limit). What "
+            f"they fix is mu_s and the slope of mu(I) over that range, {law_slope(law, min(Is), max(Is)):.4f} "
+            f"[{sl[0]:.4f}, {sl[1]:.4f}]: the law holds over the measured I, and beyond it (I >> {max(Is):.2f}) "
+            "it is an extrapolation this validation does not test.")
+        L.append("")
     for th in law["arrested"]:
         t = math.tan(math.radians(th))
         L.append(f"- Stopped at {th:g} deg: the fitted law {'predicts' if t < law['mu_s'] else 'does not predict'} "

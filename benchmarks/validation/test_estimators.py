@@ -273,6 +273,29 @@ def test_pick_fit_angles():
            f"20, 21 stopped: fit on every other flowing angle, 22, 24, 26 (got {got})")
 
 
+def test_law_fit():
+    """mu(I) fit (run_validation.fit_law, law_intervals): three points on a
+    known law are interpolated; three on a straight line (no saturation in
+    range, as the full chute's 21-25 deg) put dmu on its bound, and the
+    bootstrap still pins mu_s and the slope over the range around the line's."""
+    from run_validation import fit_law, law_intervals
+    from vcommon import mu_law
+    I = np.array([0.05, 0.2, 0.5])
+    law = fit_law([(i, float(mu_law(i, 0.38, 0.26, 0.3))) for i in I], 3)
+    expect(abs(law["mu_s"] - 0.38) < 1e-4 and abs(law["dmu"] - 0.26) < 1e-3 and abs(law["I0"] - 0.3) < 1e-3
+           and not law["at_bound"], f"a curved law is recovered: {law['mu_s']:.4f}, {law['dmu']:.4f}, "
+           f"{law['I0']:.4f} (0.38, 0.26, 0.3), at bound {law['at_bound']}")
+    # mu = 0.36 + 0.7 I over I = 0.037-0.158 (intervals 0.0025 in mu, 0.001 in I)
+    pts = [(i, 0.36 + 0.7 * i) for i in (0.037, 0.092, 0.158)]
+    law = fit_law(pts, 3)
+    expect(law["at_bound"] != [], f"a straight mu(I): a parameter on its bound ({law['at_bound']})")
+    ci, _ = law_intervals([((i, 0.001), (m, 0.0025)) for i, m in pts], 3, draws=200)
+    expect(ci["mu_s"][0] < 0.36 < ci["mu_s"][1] and ci["mu_s"][1] - ci["mu_s"][0] < 0.03,
+           f"straight mu(I): mu_s interval [{ci['mu_s'][0]:.4f}, {ci['mu_s'][1]:.4f}] holds 0.36, narrower than 0.03")
+    expect(ci["slope"][0] < 0.7 < ci["slope"][1] and ci["slope"][1] - ci["slope"][0] < 0.2,
+           f"straight mu(I): slope interval [{ci['slope'][0]:.3f}, {ci['slope'][1]:.3f}] holds 0.7")
+
+
 def test_power_law_fit():
     """F_L = A S^n at the chute's S = 1, 1.5, 2, 2.4, 3.2 with Gaussian
     noise of known 95 % half-widths (30 % of the largest value, as the
@@ -338,6 +361,7 @@ if __name__ == "__main__":
     test_block_ci()
     test_steadiness()
     test_power_law_fit()
+    test_law_fit()
     test_arrested()
     test_pick_fit_angles()
     if FAILS:
