@@ -662,6 +662,42 @@ def phiB(S, phi, c):
     return phi / ((phi - 1.0) * S ** c + 1.0)
 
 
+def fitted_law(mode, bases, out):
+    """mu(I) fitted on the flowing fit angles' bulk points (pick_fit_angles)
+    with its bootstrap intervals, written to OUT/fitted_law.csv."""
+    fit_angles, stopped = pick_fit_angles(mode, bases)
+    law = fit_law([(bases[th]["bulk_ci"]["I_zz"][0], bases[th]["bulk_ci"]["ratio"][0]) for th in fit_angles],
+                  len(fit_angles))
+    law["ci"], law["ci_failed"] = law_intervals(
+        [(bases[th]["bulk_ci"]["I_zz"], bases[th]["bulk_ci"]["ratio"]) for th in fit_angles], len(fit_angles))
+    law["fit_angles"], law["arrested"] = fit_angles, stopped
+    if stopped:
+        log(f"  base flows stopped at {stopped} deg: not in the mu(I) fit, which uses {fit_angles} deg")
+    write_law(os.path.join(out, "fitted_law.csv"), law)
+    log(f"  fitted mu(I): mu_s = {law['mu_s']:.4f}, dmu = {law['dmu']:.4f}, I0 = {law['I0']:.4f}"
+        + (f" ({', '.join(law['at_bound'])} on its bound)" if law.get("at_bound") else "")
+        + (f"; slope over the fitted I {law_slope(law, *law_I_range(law, bases)):.4f} "
+           f"[{law['ci']['slope'][0]:.4f}, {law['ci']['slope'][1]:.4f}]" if len(fit_angles) > 1 else ""))
+    return law
+
+
+def law_I_range(law, bases):
+    Is = [bases[th]["bulk_ci"]["I_zz"][0] for th in law["fit_angles"]]
+    return min(Is), max(Is)
+
+
+def fit_only(args, mode, work, out):
+    """--fit-only: the fitted law from the fit angles' finished base flows,
+    before the rest of a long run has finished (no DPM run starts)."""
+    fit = dict(mode, angles=list(mode["fit_angles"]))
+    bases = {th: analyse_base_flow(run_base_flow(args, fit, th, os.path.join(work, f"base_{th:g}")))
+             for th in fit["angles"]}
+    if any(arrested(b) for b in bases.values()):
+        sys.exit("run_validation: --fit-only: a fit angle's flow stopped, so the fit takes other angles: "
+                 "it needs the whole run (--report-only)")
+    fitted_law(fit, bases, out)
+
+
 # ------------------------------------------------------------------ main
 def main():
     warnings.simplefilter("ignore", RuntimeWarning)
@@ -692,10 +728,13 @@ def main():
     ap.add_argument("--report-only", action="store_true",
                     help="with --reuse: the report from finished DPM runs; one not finished is an error "
                          "(no DPM run starts)")
+    ap.add_argument("--fit-only", action="store_true",
+                    help="with --reuse: only OUT/fitted_law.csv, from the fit angles' finished base flows "
+                         "(they run first; the rest of the run need not have finished; no DPM run starts)")
     args = ap.parse_args()
-    if args.report_only and not args.reuse:
-        ap.error("--report-only needs --reuse")
-    vcommon.REPORT_ONLY[0] = args.report_only
+    if (args.report_only or args.fit_only) and not args.reuse:
+        ap.error("--report-only and --fit-only need --reuse")
+    vcommon.REPORT_ONLY[0] = args.report_only or args.fit_only
     name = "full" if args.full else "medium" if args.medium else "quick"
     mode = dict(MODES[name])
     if args.angles and name != "full":
@@ -724,6 +763,8 @@ def main():
                      "(cmake --build build --target granflow granflow_dem_cg_chute)")
     if not os.path.exists(os.path.join(args.peers, "chute_settled.data")):
         sys.exit(f"run_validation: no peers' chute state in {args.peers}")
+    if args.fit_only:
+        return fit_only(args, mode, work, out)
     stages = set(args.stages.split(",")) if args.stages else (
         {"chute"} if name == "quick" else {"chute", "plate", "free", "trends"})
     unknown = stages - {"chute", "plate", "free", "trends"}
@@ -795,16 +836,7 @@ def main():
     # stopped (h_stop(theta) above its depth) is a static pile, not a point
     # of the flowing branch: it is left out, and it checks the law instead
     # (a local law stops the flow iff tan theta < mu_s).
-    fit_angles, stopped = pick_fit_angles(mode, bases)
-    law = fit_law([(bases[th]["bulk_ci"]["I_zz"][0], bases[th]["bulk_ci"]["ratio"][0]) for th in fit_angles],
-                  len(fit_angles))
-    law["ci"], law["ci_failed"] = law_intervals(
-        [(bases[th]["bulk_ci"]["I_zz"], bases[th]["bulk_ci"]["ratio"]) for th in fit_angles], len(fit_angles))
-    law["fit_angles"], law["arrested"] = fit_angles, stopped
-    if stopped:
-        log(f"  base flows stopped at {stopped} deg: not in the mu(I) fit, which uses {fit_angles} deg")
-    write_law(os.path.join(out, "fitted_law.csv"), law)
-    log(f"  fitted mu(I): mu_s = {law['mu_s']:.4f}, dmu = {law['dmu']:.4f}, I0 = {law['I0']:.4f}")
+    law = fitted_law(mode, bases, out)
 
     # Stage 3: the continuum chute per angle (default law, fitted law, and
     # the fitted law at the DPM's own stress-ratio angle).
@@ -1131,7 +1163,7 @@ def write_report(out, name, mode, bases, law, cont, dpm_int, c_fit, c_fit_ci, c_
                 f"{law_band_width(law, bases, mode):.3f} wide at most over the fit angles' I)"
                 if "least squares" in law["fitted"] else "") + ".\n")
     if law.get("at_bound"):
-        Is = [bases[th]["bulk_ci"]["I_zz"][0] for th in law["fit_angles"]]
+        Is = law_I_range(law, bases)
         sl = law["ci"]["slope"]
         L.append("- On its bound: " + ", ".join(
             f"{k} = {law[k]:.4g} (bounds {law['bounds'][k][0]:g}, {law['bounds'][k][1]:g})" for k in law["at_bound"])

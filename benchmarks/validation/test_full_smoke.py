@@ -6,8 +6,9 @@ both lift forms, the plate, free-intruder and trend stages (the steady
 angle pairs from the base flows' steady states), and every
 report section and file. The numbers of so short a run mean nothing; what
 is tested is that a --full run, which takes hours, does not fail in its
-report, and that `--reuse --report-only` rebuilds the same tables from the
-finished runs without starting one.
+report, and that `--reuse --report-only` rebuilds the same tables (and
+`--reuse --fit-only` the same fitted law) from the finished runs without
+starting one.
 
 Usage: test_full_smoke.py BUILD_DIR PEERS_DIR OUT_DIR"""
 import filecmp
@@ -76,6 +77,12 @@ def main():
     for f in TABLES:
         expect(filecmp.cmp(os.path.join(out, f), os.path.join(keep, f), shallow=False),
                f"{f} identical when rebuilt from the finished runs")
+    # The fitted law alone, from the fit angles' base flows: the same file.
+    shutil.copy(os.path.join(out, "fitted_law.csv"), keep)
+    r = validation(build, peers, out, "--reuse", "--fit-only")
+    expect(r.returncode == 0 and filecmp.cmp(os.path.join(out, "fitted_law.csv"),
+                                             os.path.join(keep, "fitted_law.csv"), shallow=False),
+           f"--reuse --fit-only writes the same fitted_law.csv (rc {r.returncode})")
     if FAILS:
         sys.exit(1)
     print("all full-path checks passed")
