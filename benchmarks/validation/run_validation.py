@@ -728,6 +728,9 @@ def main():
     ap.add_argument("--report-only", action="store_true",
                     help="with --reuse: the report from finished DPM runs; one not finished is an error "
                          "(no DPM run starts)")
+    ap.add_argument("--only-angles", default="",
+                    help="base flows at these angles only (comma-separated, among the mode's, the fit "
+                         "angles included): with --reuse --report-only a report while the others still run")
     ap.add_argument("--fit-only", action="store_true",
                     help="with --reuse: only OUT/fitted_law.csv, from the fit angles' finished base flows "
                          "(they run first; the rest of the run need not have finished; no DPM run starts)")
@@ -742,6 +745,13 @@ def main():
                     spinup=ANGLES_SPINUP)
     mode["scale"] = args.scale
     mode["stages_arg"] = args.stages
+    if args.only_angles:
+        only = sorted(float(a) for a in args.only_angles.split(","))
+        if not set(only) <= set(mode["angles"]) or not set(mode["fit_angles"]) <= set(only):
+            ap.error(f"--only-angles: give angles among {mode['angles']} that include the fit angles "
+                     f"{mode['fit_angles']}")
+        mode["left_out"] = [a for a in mode["angles"] if a not in only]
+        mode["angles"] = only
     if args.scale != 1.0:
         for k in ("seg_steps", "intruder_steps", "intruder_start"):
             mode[k] = max(int(mode[k] * args.scale), 0)
@@ -781,6 +791,10 @@ def main():
     if tmode["steady_from_base"]:
         tmode["runs"] = sorted(tmode["runs"], key=lambda r: "spinup" in r)
     tmode = trend_stage.scale_mode(tmode, args.scale)
+    need = sorted({r["theta"] for r in tmode["runs"] if trend_stage.from_base(tmode, r)} - set(mode["angles"]))
+    if "trends" in stages and need:
+        sys.exit(f"run_validation: --only-angles leaves out the base flows at {need} deg that the trend stage's "
+                 "steady pairs start from: leave the trend stage out (--stages chute,plate,free)")
     t_start = time.time()
     log(f"validation ({name}): DPM base flow at {mode['angles']} deg, "
         f"{len(mode['intruder_runs'])} DPM intruder run(s), stages {sorted(stages)}, {args.jobs} in parallel")
@@ -1082,6 +1096,45 @@ def check(report, bases, cont, dpm_int, th0, model_row, model_diss, lines):
     return fails
 
 
+def steady_flow_summary(bases, cont, law):
+    """Report lines on section 1 when every base flow is steady: the
+    momentum balance, and the fitted law's u_x error on the fit and the
+    check angles, with the worst check angle's distance from mu_s."""
+    ths = sorted(bases)
+    held = [th for th in ths if abs(bases[th]["bulk_ci"]["ratio"][0] - math.tan(math.radians(th)))
+            <= bases[th]["bulk_ci"]["ratio"][1]]
+    L = [f"Every base flow is steady (spin-up column): the momentum balance mu_zz = tan theta holds within its "
+         f"interval at {len(held)} of {len(ths)} angles, so the continuum at the true angle is the comparison "
+         "that counts and the run at the DPM's stress-ratio angle differs from it only by that interval's noise "
+         "(mu(I) is flat near mu_s, so a 1 % error of the stress ratio moves I, and u, by tens of per cent)."]
+
+    def err(th, k):
+        return cont[th][k]["err"]["u_x"][0] if k in cont.get(th, {}) else float("nan")
+    for k in ("fitted law", "default law"):
+        fit = [err(th, k) for th in ths if th in law["fit_angles"]]
+        chk = [(err(th, k), th) for th in ths if th not in law["fit_angles"]]
+        line = (f"- {k.capitalize()}: u_x rel. L2 {min(fit):.3f}-{max(fit):.3f} on the fit angles"
+                if fit and all(map(math.isfinite, fit)) else f"- {k.capitalize()}: no fit-angle solution")
+        good = [c for c in chk if math.isfinite(c[0])]
+        if good:
+            worst = max(good)
+            line += (f", {min(good)[0]:.3f}-{worst[0]:.3f} on the check angles (worst {worst[1]:g} deg")
+            if k == "fitted law":
+                b = bases[worst[1]]["bulk_ci"]
+                t = math.tan(math.radians(worst[1]))
+
+                def I_of(mu_s):  # the law's I at mu = tan theta, other parameters kept
+                    return law["I0"] * (t - mu_s) / (mu_s + law["dmu"] - t) if t > mu_s else 0.0
+                line += (f": tan theta - mu_s = {t - law['mu_s']:+.4f}, so the law's I = {I_of(law['mu_s']):.4f}, "
+                         f"and {I_of(law['ci']['mu_s'][1]):.4f}-{I_of(law['ci']['mu_s'][0]):.4f} over mu_s's "
+                         f"interval, against the DPM's I_zz = {b['I_zz'][0]:.4f}: near mu_s the local law's u "
+                         "hangs on the last digits of mu_s")
+            line += ")"
+        L.append(line + ".")
+    L.append("")
+    return L
+
+
 # ------------------------------------------------------------------ report
 def write_report(out, name, mode, bases, law, cont, dpm_int, c_fit, c_fit_ci, c_L_fit, c_L_fit_ci,
                  model_fit, model_diss, model_row, th0, t_dpm, t_total, model_eff, no_steady=(),
@@ -1094,6 +1147,8 @@ def write_report(out, name, mode, bases, law, cont, dpm_int, c_fit, c_fit_ci, c_
         scale += f" --stages {mode['stages_arg']}"
     if name != "full" and len(mode["angles"]) > 1:
         scale = " --angles" + scale
+    if mode.get("left_out"):
+        scale += " --only-angles " + ",".join(f"{a:g}" for a in mode["angles"])
     L.append(f"Written by `benchmarks/validation/run_validation.py --{name}{scale}` on "
              f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}; "
              + (f"total wall time {t_total:.0f} s (DPM stages {t_dpm:.0f} s, run in parallel on 2 cores). "
@@ -1108,6 +1163,9 @@ def write_report(out, name, mode, bases, law, cont, dpm_int, c_fit, c_fit_ci, c_
              "rho_p = 6/pi, g = 1. Every DPM number carries its 95 % confidence interval "
              "(base flow: Student t over the CG segments; intruders: batch means, "
              "dem/intruder_monitor.h).\n")
+    if mode.get("left_out"):
+        L.append(f"**Interim:** the base flows at {', '.join(f'{a:g}' for a in mode['left_out'])} deg are "
+                 "left out of this report (--only-angles: they had not finished); the fit angles are all in.\n")
     if name in ("quick", "medium"):
         L.append(f"**Read with care:** the {name} version runs "
                  f"{mode['segments'] * mode['seg_steps'] * 0.0001:.1f} time units of base flow and "
@@ -1229,13 +1287,17 @@ def write_report(out, name, mode, bases, law, cont, dpm_int, c_fit, c_fit_ci, c_
                      f"{np.sqrt(np.mean((cv - uc[sel]) ** 2)) / np.sqrt(np.mean(uc[sel] ** 2)):.3f} | "
                      f"{np.interp(0.5 * b['h'], zc[sel], cv / uc[sel]):.3f} |")
         L.append(f"\n(check-run u_x at h/2: {fmt(float(np.interp(0.5 * b['h'], zc, uc)), float(np.interp(0.5 * b['h'], zc, cc)))})\n")
-    L.append("The continuum at the true angle solves mu(I) = tan theta, the DPM sits at the measured "
-             "mu_zz; while the DPM accelerates these differ, and because mu(I) is flat near mu_s "
-             "(dI/I = dmu/(I mu'(I)): 25-50 % per 1 % of stress for the laws here) the law fitted to "
-             "an accelerating window overshoots u at the true angle; the default chute law (from "
-             "steady h_stop data) does better there. The run at the DPM's stress-ratio angle "
-             "(atan mu_zz) separates that unsteadiness from the model error: what remains is the "
-             "profile shape (uniform I in the continuum), the h definition and the base slip.\n")
+    steady = [th for th, b in bases.items() if b["spinup"] and b["spinup"]["status"] == "steady"]
+    if steady and len(steady) == len(bases):
+        L += steady_flow_summary(bases, cont, law)
+    else:
+        L.append("The continuum at the true angle solves mu(I) = tan theta, the DPM sits at the measured "
+                 "mu_zz; while the DPM accelerates these differ, and because mu(I) is flat near mu_s "
+                 "(dI/I = dmu/(I mu'(I)): 25-50 % per 1 % of stress for the laws here) the law fitted to "
+                 "an accelerating window overshoots u at the true angle; the default chute law (from "
+                 "steady h_stop data) does better there. The run at the DPM's stress-ratio angle "
+                 "(atan mu_zz) separates that unsteadiness from the model error: what remains is the "
+                 "profile shape (uniform I in the continuum), the h definition and the base slip.\n")
     plot_base(out, bases, cont, law)
     L.append("![base-flow profiles](base_profiles.png)\n")
     L.append("![mu(I)](mu_I.png)\n")

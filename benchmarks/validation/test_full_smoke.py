@@ -83,6 +83,18 @@ def main():
     expect(r.returncode == 0 and filecmp.cmp(os.path.join(out, "fitted_law.csv"),
                                              os.path.join(keep, "fitted_law.csv"), shallow=False),
            f"--reuse --fit-only writes the same fitted_law.csv (rc {r.returncode})")
+    # An interim report while 24 and 26 deg (and the trends) still run,
+    # written elsewhere from the same runs.
+    os.makedirs(os.path.join(out, "interim"))
+    os.symlink(os.path.join(out, "runs_full"), os.path.join(out, "interim", "runs_full"))
+    r = validation(build, peers, os.path.join(out, "interim"), "--reuse", "--report-only", "--stages",
+                   "chute,plate,free", "--only-angles", "20,21,22,23,25")
+    expect(r.returncode == 0, f"--only-angles 20,21,22,23,25 --report-only ends without error (rc {r.returncode})")
+    if r.returncode == 0:
+        with open(os.path.join(out, "interim", "report.md")) as f:
+            interim = f.read()
+        expect("**Interim:** the base flows at 24, 26 deg are left out" in interim and
+               "| 24 |" not in interim, "the interim report says which angles it leaves out, and leaves them out")
     if FAILS:
         sys.exit(1)
     print("all full-path checks passed")
