@@ -707,7 +707,7 @@ def main():
     g.add_argument("--medium", action="store_true",
                    help="quick x 5 steps, S = 1, 1.5, 2, 2.4, 3.2 at z0 = 15 and S = 2, 3.2 at z0 = 23, plate shear, free intruders, S = 2.4 trends (~30 min on 2 cores)")
     g.add_argument("--full", action="store_true",
-                   help="20..26 deg, S = 1..3.2 at two heights, every stage long (~9 h on 2 cores; "
+                   help="20..26 deg, S = 1..3.2 at two heights, every stage long (~7 h on 2 cores; "
                         "rerun with --reuse to continue)")
     ap.add_argument("--check", action="store_true", help="assert the quick tolerances (ctest)")
     ap.add_argument("--angles", action="store_true",
@@ -1426,7 +1426,7 @@ def write_report(out, name, mode, bases, law, cont, dpm_int, c_fit, c_fit_ci, c_
              "flow), free intruders (c_d, the Northwestern model) and the S = 2.4 intruders across "
              "friction, depth and angle (Figs. 2.4c, A.1) are sections 6, 7 and 8 of the --medium and "
              "--full versions."
-             + (" The full version: `--full` (about 9 h wall on two free cores; an interrupted one "
+             + (" The full version: `--full` (about 7 h wall on two free cores; an interrupted one "
                 "continues with `--full --reuse`).\n" if name != "full" else "\n"))
     text = "\n".join(L)
     with open(os.path.join(out, "report.md"), "w") as f:
