@@ -46,8 +46,8 @@ import plate_stage
 import trend_stage
 import vcommon
 from vcommon import (DEFAULT_LAW, HERE, PROGRESS, RHO_P, ROOT, cached, ci95, data_file_particles, fmt,
-                     intruder_blocks, log, mu_law, read_csv, read_intruder_summary, read_summary, resumable,
-                     run, run_dpm_chute, run_scene, size_scaling_line, smooth_slope, widened)
+                     intruder_blocks, inverse_law, log, mu_law, read_csv, read_intruder_summary, read_summary,
+                     resumable, run, run_dpm_chute, run_scene, size_scaling_line, smooth_slope, widened)
 
 MODES = {
     # quick: one angle, 6 x 8000 steps (4.8 time units) of CG; two S = 2
@@ -472,8 +472,8 @@ def continuum_errors(base, cont):
 
 def law_band_width(law, bases, mode):
     """The widest 95 % band of the fitted mu(I) between the fit angles' I."""
-    Is = [bases[th]["bulk_ci"]["I_zz"][0] for th in law["fit_angles"]]
-    sel = (I_GRID >= min(Is)) & (I_GRID <= max(Is))
+    i_lo, i_hi = law_I_range(law, bases)
+    sel = (I_GRID >= i_lo) & (I_GRID <= i_hi)
     lo, hi = law["ci"]["band"]
     return float(np.max(hi[sel] - lo[sel])) if sel.any() else float("nan")
 
@@ -682,6 +682,7 @@ def fitted_law(mode, bases, out):
 
 
 def law_I_range(law, bases):
+    """The smallest and the largest bulk I_zz of the fit angles."""
     Is = [bases[th]["bulk_ci"]["I_zz"][0] for th in law["fit_angles"]]
     return min(Is), max(Is)
 
@@ -1124,7 +1125,7 @@ def steady_flow_summary(bases, cont, law):
                 t = math.tan(math.radians(worst[1]))
 
                 def I_of(mu_s):  # the law's I at mu = tan theta, other parameters kept
-                    return law["I0"] * (t - mu_s) / (mu_s + law["dmu"] - t) if t > mu_s else 0.0
+                    return inverse_law(t, mu_s, law["dmu"], law["I0"]) if t > mu_s else 0.0
                 line += (f": tan theta - mu_s = {t - law['mu_s']:+.4f}, so the law's I = {I_of(law['mu_s']):.4f}, "
                          f"and {I_of(law['ci']['mu_s'][1]):.4f}-{I_of(law['ci']['mu_s'][0]):.4f} over mu_s's "
                          f"interval, against the DPM's I_zz = {b['I_zz'][0]:.4f}: near mu_s the local law's u "
@@ -1287,8 +1288,7 @@ def write_report(out, name, mode, bases, law, cont, dpm_int, c_fit, c_fit_ci, c_
                      f"{np.sqrt(np.mean((cv - uc[sel]) ** 2)) / np.sqrt(np.mean(uc[sel] ** 2)):.3f} | "
                      f"{np.interp(0.5 * b['h'], zc[sel], cv / uc[sel]):.3f} |")
         L.append(f"\n(check-run u_x at h/2: {fmt(float(np.interp(0.5 * b['h'], zc, uc)), float(np.interp(0.5 * b['h'], zc, cc)))})\n")
-    steady = [th for th, b in bases.items() if b["spinup"] and b["spinup"]["status"] == "steady"]
-    if steady and len(steady) == len(bases):
+    if bases and all(b["spinup"] and b["spinup"]["status"] == "steady" for b in bases.values()):
         L += steady_flow_summary(bases, cont, law)
     else:
         L.append("The continuum at the true angle solves mu(I) = tan theta, the DPM sits at the measured "
