@@ -9,7 +9,7 @@ mode=${1:-run}
 here=$(cd "$(dirname "$0")" && pwd)
 build=${GRANFLOW_BUILD_DIR:-$here/build}
 
-packages=(libdeal.ii-dev cmake g++ make ccache libgtest-dev libboost-dev
+packages=(libdeal.ii-dev libeigen3-dev libcgal-dev cmake g++ make ccache libgtest-dev libboost-dev
           openmpi-bin python3 python3-numpy python3-scipy python3-matplotlib)
 missing=()
 for p in "${packages[@]}"; do

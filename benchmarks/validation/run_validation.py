@@ -359,6 +359,17 @@ def write_law(path, law):
         f.write(f"fit_angles,{' '.join(f'{a:g}' for a in law['fit_angles'])},,\n")
 
 
+def read_law(path):
+    """The law of a fitted_law.csv (write_law): mu_s, dmu, I0, their
+    intervals ("ci") and the fit angles."""
+    m = read_csv(path)
+    rows = dict(zip(m["parameter"], zip(m["value"], m["ci95_low"], m["ci95_high"])))
+    law = {k: float(rows[k][0]) for k in ("mu_s", "dmu", "I0")}
+    law["ci"] = {k: (float(rows[k][1]), float(rows[k][2])) for k in ("mu_s", "dmu", "I0")}
+    law["fit_angles"] = [float(a) for a in rows["fit_angles"][0].split()]
+    return law
+
+
 def pick_fit_angles(mode, bases):
     """(fit angles, stopped angles): the mode's fit angles that flow; if a
     stopped one leaves fewer than the mode asks for (3 in the full
@@ -598,6 +609,23 @@ def run_model(args, work, tag, intruders, theta, h, phi, law, c_exp, c_L):
 LIFT_OF_S = "(1-1/S)"  # c_L(S) / C of the lift form with c_L(1) = 0
 
 
+def fit_buoyancy_exponent(fit_set):
+    """The buoyancy exponent c and its 95 % half-width from phi_p of the fit
+    intruders with S != 1 (phi_p = (phi - 1) S^c + 1, so
+    c = ln((1 - phi_p)/(1 - phi)) / ln S): weighted least squares in ln S,
+    weights from the 95 % half-widths."""
+    xs, ys, ws = [], [], []
+    for it in fit_set:
+        if abs(it["S"] - 1.0) > 1e-6:
+            pp, pc, _ = it["q"]["phi_p"]
+            phb = it["q"]["phi_bulk"][0]
+            xs.append(math.log(it["S"]))
+            ys.append(math.log((1 - pp) / (1 - phb)))
+            ws.append(1.0 / max(pc / (1 - pp), 1e-6) ** 2)
+    xs, ys, ws = map(np.array, (xs, ys, ws))
+    return float(np.sum(ws * xs * ys) / np.sum(ws * xs * xs)), float(1.0 / math.sqrt(np.sum(ws * xs * xs)))
+
+
 def fit_lift_scale(fit_set, unit_rows):
     """The scale C of a model lift linear in it (c_L = C f(S)): from one
     model run with C = 1 (unit_rows: F_L per unit C at each (S, z0)), the
@@ -699,6 +727,91 @@ def fit_only(args, mode, work, out):
     fitted_law(fit, bases, out)
 
 
+def read_calibration(d):
+    """What the trend stage takes from sections 1-2 of an earlier report in
+    d (--calibration): the fitted mu(I) (fitted_law.csv), each DPM base
+    flow's depth h and phi ({theta: (h, phi)}, base_flow.csv) and the chute
+    intruders' DPM measurements (intruders.csv, as the dicts of
+    run_dpm_intruders, with the fields the c and c_L fits read)."""
+    for f in ("fitted_law.csv", "base_flow.csv", "intruders.csv"):
+        if not os.path.exists(os.path.join(d, f)):
+            sys.exit(f"run_validation: --calibration {d}: no {f} (give the directory of a report of "
+                     "the chute stage, e.g. benchmarks/validation/results/full)")
+    law = read_law(os.path.join(d, "fitted_law.csv"))
+    b = read_csv(os.path.join(d, "base_flow.csv"))
+    bases = {float(th): (float(h), float(v)) for th, q, v, h in zip(b["theta"], b["quantity"], b["mean"], b["h"])
+             if q == "phi"}
+    m = read_csv(os.path.join(d, "intruders.csv"))
+    ints = [dict(role=m["set"][k], S=float(m["S"][k]), z0=float(m["z0"][k]),
+                 q={"phi_p": (m["phi_p"][k], m["phi_p_ci"][k], math.nan),
+                    "phi_bulk": (m["phi_bulk"][k], m["phi_bulk_ci"][k], math.nan),
+                    "F_L_over_F_gz": (m["FL_over_Fgz"][k], m["FL_ci"][k], math.nan)})
+            for k in range(len(m["set"]))]
+    return law, bases, ints
+
+
+def trends_only(args, tmode, work, out, n):
+    """--calibration: the trend stage (section 8) alone. Its model needs
+    sections 1-2 (the fitted law, the base flows' h and phi, c and c_L):
+    they come from an earlier report (read_calibration), and c and c_L are
+    refitted from its intruders as section 2 does, so they are that
+    report's. Writes OUT/report.md (this section only), trends.csv,
+    fig_2_4c.png and fig_A1.png."""
+    law, bases, dpm_int = read_calibration(args.calibration)
+    t0 = time.time()
+    log(f"validation: the trend stage alone, {len(tmode['runs'])} DPM run(s), calibration from "
+        f"{args.calibration}")
+    with ThreadPoolExecutor(max_workers=args.jobs) as pool:
+        tr_f = [submit_planned(pool, "trend " + r["name"], (trend_stage.run_steps(tmode, r) * n,),
+                               trend_stage.run_dpm, args, tmode, r, os.path.join(work, "trends"))
+                for r in tmode["runs"]]
+        runs = [f.result() for f in tr_f]
+    trend_dpm = [it for res in runs for it in trend_stage.analyse(res, tmode)]
+    t_dpm = time.time() - t0
+    t1 = time.time()
+    th0 = 22.0 if 22.0 in bases else min(bases)
+    h0, phi0 = bases[th0]
+    fit_set = [it for it in dpm_int if it["role"] == "fit"]
+    c_fit, c_fit_ci = fit_buoyancy_exponent(fit_set)
+    uniq = {(it["S"], it["z0"]): it for it in dpm_int}
+    unit = run_model(args, work, "model_unit_cL", list(uniq.values()), th0, h0, phi0, law, c_fit, 1.0)
+    c_L_fit, c_L_fit_ci = fit_lift_scale(fit_set, unit["rows"])
+    log(f"  from {args.calibration}: c = {c_fit:.4f} ± {c_fit_ci:.4f}, c_L = {c_L_fit:.4f} ± {c_L_fit_ci:.4f}")
+    models = trend_stage.run_models(args, os.path.join(work, "trend_model"), trend_dpm, run_model, law,
+                                    lambda th: bases.get(th, bases[th0]), c_fit, c_L_fit)
+    lines = trend_stage.report(out, trend_dpm, models, tmode, "depth h and phi of the DPM base flow at that angle",
+                               law["fit_angles"])
+    t_model = time.time() - t1
+    src = os.path.relpath(os.path.abspath(args.calibration), ROOT)
+    steady = [r for r in tmode["runs"] if "spinup" in r]
+    head = [f"# Validation report: the trend stage ({'full' if args.full else 'medium'} version)", "",
+            "Section 8 of the validation report, run on its own (`run_validation.py "
+            f"{'--full' if args.full else '--medium'} --stages trends --calibration {src}`). Its model takes "
+            f"sections 1-2 from the report in `{src}`: the fitted mu(I) (mu_s = {law['mu_s']:.4f}, "
+            f"dmu = {law['dmu']:.4f}, I0 = {law['I0']:.4f}, fit angles "
+            f"{', '.join(f'{a:g}' for a in law['fit_angles'])} deg), the DPM base flows' depth and phi, and "
+            f"c = {c_fit:.3f} ± {c_fit_ci:.3f} and c_L = {c_L_fit:.3f} ± {c_L_fit_ci:.3f} refitted from that "
+            "report's fit intruders as its section 2 does."]
+    if steady:
+        head[-1] += (f" That report's steady base-flow states are not kept with it, so the steady angle pairs "
+                     f"spin up on their own from the peers' 22-degree state "
+                     f"({trend_stage.run_steps(tmode, steady[0]) - tmode['steps']} steps, intruders in place, "
+                     "not averaged).")
+    head += ["", f"Run time: DPM {t_dpm:.0f} s for {len(tmode['runs'])} runs ({args.jobs} in parallel; "
+             f"{sum(res['wall'] for res in runs):.0f} s of run wall time in all), model {t_model:.1f} s.",
+             ""]
+    with open(os.path.join(out, "report.md"), "w") as f:
+        f.write("\n".join(head + lines) + "\n")
+    log(f"validation (trend stage) done in {time.time() - t0:.0f} s: {out}/report.md")
+
+
+def submit_planned(pool, key, work_range, fn, *a):
+    """fn(*a) in the pool as the progress job key with its planned DPM work
+    (vcommon.Progress)."""
+    PROGRESS.plan(key, *work_range)
+    return pool.submit(PROGRESS.run, key, fn, *a)
+
+
 # ------------------------------------------------------------------ main
 def main():
     warnings.simplefilter("ignore", RuntimeWarning)
@@ -732,6 +845,10 @@ def main():
     ap.add_argument("--only-angles", default="",
                     help="base flows at these angles only (comma-separated, among the mode's, the fit "
                          "angles included): with --reuse --report-only a report while the others still run")
+    ap.add_argument("--calibration", default="", metavar="DIR",
+                    help="with --stages trends: the trend stage alone, its model calibrated by the report in "
+                         "DIR (fitted_law.csv, base_flow.csv, intruders.csv of sections 1-2, e.g. "
+                         "results/full); writes OUT/report.md with section 8 only")
     ap.add_argument("--fit-only", action="store_true",
                     help="with --reuse: only OUT/fitted_law.csv, from the fit angles' finished base flows "
                          "(they run first; the rest of the run need not have finished; no DPM run starts)")
@@ -779,7 +896,9 @@ def main():
     stages = set(args.stages.split(",")) if args.stages else (
         {"chute"} if name == "quick" else {"chute", "plate", "free", "trends"})
     unknown = stages - {"chute", "plate", "free", "trends"}
-    if unknown or "chute" not in stages:
+    if args.calibration and stages != {"trends"}:
+        sys.exit("run_validation: --calibration runs the trend stage alone: give --stages trends")
+    if (unknown or "chute" not in stages) and not args.calibration:
         sys.exit(f"run_validation: --stages: give chute plus any of plate, free, trends (got {args.stages})")
     pmode = plate_stage.scale_mode(plate_stage.PLATE_MODES["full" if name == "full" else "medium"], args.scale)
     fmode = free_stage.scale_mode(free_stage.FREE_MODES["full" if name == "full" else "medium"], args.scale)
@@ -788,7 +907,7 @@ def main():
         tmode["runs"] = trend_stage.STEADY_RUNS + tmode["runs"]
     # Base flows spun up until steady: the steady angle pairs start from
     # their end state (STEADY_DATA), last in the queue (they wait for it).
-    tmode["steady_from_base"] = isinstance(mode["spinup"], dict)
+    tmode["steady_from_base"] = isinstance(mode["spinup"], dict) and not args.calibration
     if tmode["steady_from_base"]:
         tmode["runs"] = sorted(tmode["runs"], key=lambda r: "spinup" in r)
     tmode = trend_stage.scale_mode(tmode, args.scale)
@@ -796,6 +915,8 @@ def main():
     if "trends" in stages and need:
         sys.exit(f"run_validation: --only-angles leaves out the base flows at {need} deg that the trend stage's "
                  "steady pairs start from: leave the trend stage out (--stages chute,plate,free)")
+    if args.calibration:
+        return trends_only(args, tmode, work, out, data_file_particles(os.path.join(args.peers, "chute_settled.data")))
     t_start = time.time()
     log(f"validation ({name}): DPM base flow at {mode['angles']} deg, "
         f"{len(mode['intruder_runs'])} DPM intruder run(s), stages {sorted(stages)}, {args.jobs} in parallel")
@@ -805,8 +926,7 @@ def main():
     n = data_file_particles(os.path.join(args.peers, "chute_settled.data"))
     with ThreadPoolExecutor(max_workers=args.jobs) as pool:
         def submit(key, work_range, fn, *a):
-            PROGRESS.plan(key, *work_range)
-            return pool.submit(PROGRESS.run, key, fn, *a)
+            return submit_planned(pool, key, work_range, fn, *a)
 
         def steady_start(theta):
             """The data file of the steady base flow at theta (waits for it)."""
@@ -886,22 +1006,7 @@ def main():
     b0 = bases[th0]
     phi0 = b0["bulk_ci"]["phi"][0]
     fit_set = [it for it in dpm_int if it["role"] == "fit"]
-    # Buoyancy exponent c from phi_p of the fit intruders with S != 1
-    # (phi_p = (phi - 1) S^c + 1 -> c = ln((1 - phi_p)/(1 - phi)) / ln S),
-    # weighted least squares in ln S.
-    xs, ys, ws = [], [], []
-    for it in fit_set:
-        if abs(it["S"] - 1.0) > 1e-6:
-            pp, pc, _ = it["q"]["phi_p"]
-            phb = it["q"]["phi_bulk"][0]
-            y = math.log((1 - pp) / (1 - phb))
-            sy = pc / (1 - pp)
-            xs.append(math.log(it["S"]))
-            ys.append(y)
-            ws.append(1.0 / max(sy, 1e-6) ** 2)
-    xs, ys, ws = map(np.array, (xs, ys, ws))
-    c_fit = float(np.sum(ws * xs * ys) / np.sum(ws * xs * xs))
-    c_fit_ci = float(1.0 / math.sqrt(np.sum(ws * xs * xs)))  # weights from 95 % half-widths
+    c_fit, c_fit_ci = fit_buoyancy_exponent(fit_set)
     # Lift coefficient: a constant c_L, and c_L = C (1 - 1/S), the simplest
     # form with SPEC 5's c_L(1) = 0 (a bulk-sized grain feels no lift).
     uniq = {(it["S"], it["z0"]): it for it in dpm_int}

@@ -3,8 +3,8 @@
 `validation_full_smoke`, ~2 min on 2 cores): the seven angles' spin-up
 until steady and CG segments, the 3-parameter mu(I) fit and its bootstrap,
 both lift forms, the plate, free-intruder and trend stages (the steady
-angle pairs from the base flows' steady states), and every
-report section and file. The numbers of so short a run mean nothing; what
+angle pairs from the base flows' steady states), every report section and
+file, and the trend stage alone on that report's calibration. The numbers of so short a run mean nothing; what
 is tested is that a --full run, which takes hours, does not fail in its
 report, and that `--reuse --report-only` rebuilds the same tables (and
 `--reuse --fit-only` the same fitted law) from the finished runs without
@@ -13,6 +13,7 @@ starting one.
 Usage: test_full_smoke.py BUILD_DIR PEERS_DIR OUT_DIR"""
 import filecmp
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -95,9 +96,36 @@ def main():
             interim = f.read()
         expect("**Interim:** the base flows at 24, 26 deg are left out" in interim and
                "| 24 |" not in interim, "the interim report says which angles it leaves out, and leaves them out")
+    trends_alone(build, peers, out, report)
     if FAILS:
         sys.exit(1)
     print("all full-path checks passed")
+
+
+def trends_alone(build, peers, out, report):
+    """The trend stage alone, calibrated by the report just written
+    (--calibration): it refits the same c and c_L from that report's files,
+    and the runs it shares with the full run give the same rows."""
+    alone = os.path.join(out, "trends_alone")
+    r = validation(build, peers, alone, "--stages", "trends", "--calibration", out)
+    expect(r.returncode == 0, f"--stages trends --calibration ends without error (rc {r.returncode})")
+    if r.returncode != 0:
+        print(r.stdout[-4000:])
+        return
+    with open(os.path.join(alone, "report.md")) as f:
+        text = f.read()
+    expect("## 8. S = 2.4 intruders" in text and "## 1." not in text, "its report is section 8 alone")
+    c = re.search(r"buoyancy exponent c = (\S+) ± (\S+) .*?c_L = c_Lx = c_Lz = (\S+) ± ([0-9.]+)", report)
+    expect(c is not None and f"c = {c[1]} ± {c[2]} and c_L = {c[3]} ± {c[4]} refitted" in text,
+           "c and c_L refitted from the calibration's files are section 2's")
+    expect("the steady angle pairs spin up on their own" in text, "it says how the steady pairs started")
+
+    def rows(path):
+        with open(path) as f:  # the DPM columns, run to lag_ci
+            return [line.split(",")[:22] for line in f if "steady" not in line]
+
+    full, part = rows(os.path.join(out, "trends.csv")), rows(os.path.join(alone, "trends.csv"))
+    expect(len(part) > 1 and full == part, f"the {len(part) - 1} shared intruders' DPM columns are the full run's")
 
 
 if __name__ == "__main__":

@@ -91,8 +91,13 @@ TREND_MODES = {
     # 60,000 (cavity closing + tether transient, as the chute stage), after a
     # 100,000-step spin-up at 24 and 26 deg.
     "medium": dict(steps=400000, start=60000, spinup=100000, voronoi=250, runs=_RUNS),
-    # full: 2,000,000 steps (the chute stage's full length), spin-up 200,000.
-    "full": dict(steps=2000000, start=60000, spinup=200000, voronoi=1000, runs=STEADY_RUNS + _RUNS),
+    # full: 2,000,000 steps (the chute stage's full length), spin-up 200,000;
+    # a steady pair that cannot start from the base flow's steady state
+    # (--calibration) spins up for 3.9 M steps: 3 relaxation times of <u_x>
+    # at the tau ~ 128 that section 1's spin-ups until steady measured at
+    # 24-26 deg (the 2.7 M of --medium --angles assumed tau ~ 90).
+    "full": dict(steps=2000000, start=60000, spinup=200000, voronoi=1000, runs=STEADY_RUNS + _RUNS,
+                 steady_spinup=3900000),
 }
 DEPTH_MIN = 8.0  # Fig. A.1b: below z_p ~ 8 the base's layering raises both forces
 
@@ -100,8 +105,9 @@ DEPTH_MIN = 8.0  # Fig. A.1b: below z_p ~ 8 the base's layering raises both forc
 def scale_mode(tm, scale):
     tm = dict(tm)
     if scale != 1.0:
-        for k in ("steps", "start", "spinup"):
-            tm[k] = max(int(tm[k] * scale), 0)
+        for k in ("steps", "start", "spinup", "steady_spinup"):
+            if k in tm:
+                tm[k] = max(int(tm[k] * scale), 0)
         tm["runs"] = [dict(r, spinup=int(r["spinup"] * scale)) if "spinup" in r else r for r in tm["runs"]]
         tm["steps"] = max(tm["steps"], tm["start"] + 1000)
         tm["voronoi"] = max(1, min(tm["voronoi"], tm["steps"] // 10))
@@ -118,7 +124,7 @@ def _spinup(tm, r):
     if from_base(tm, r):
         return 0
     if "spinup" in r:
-        return r["spinup"]
+        return tm.get("steady_spinup", r["spinup"])
     return tm["spinup"] if abs(r["theta"] - 22.0) > 1e-9 else 0
 
 
