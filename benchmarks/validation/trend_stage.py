@@ -18,7 +18,8 @@ D = 1, k_s = 20 intruders, two per run 10 d apart in x:
     the 24- and 26-degree pairs in steady flow: --full starts them from the
     end state of the base flow's spin-up until steady at that angle (the
     flow section 1 measures), --medium with --angles after a 2.7 M-step
-    spin-up of their own.
+    spin-up of their own, --full --calibration (the trend stage alone,
+    without the base flows) after 3.9 M steps (TREND_MODES).
 
 Intervals (95 %): z, F_c, F_nz, F_tz and the lag from 8 consecutive blocks
 of the intruder time series (vcommon.block_ci: the forces stay correlated
