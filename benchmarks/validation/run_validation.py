@@ -758,6 +758,13 @@ def trends_only(args, tmode, work, out, n):
     report's. Writes OUT/report.md (this section only), trends.csv,
     fig_2_4c.png and fig_A1.png."""
     law, bases, dpm_int = read_calibration(args.calibration)
+    left_out = []
+    if vcommon.REPORT_ONLY[0]:
+        # --reuse --report-only while some runs still run: an interim
+        # section from the finished ones that names the others.
+        left_out = [r["name"] for r in tmode["runs"]
+                    if not os.path.exists(os.path.join(work, "trends", r["name"], "wall_seconds.txt"))]
+        tmode = dict(tmode, runs=[r for r in tmode["runs"] if r["name"] not in left_out])
     t0 = time.time()
     log(f"validation: the trend stage alone, {len(tmode['runs'])} DPM run(s), calibration from "
         f"{args.calibration}")
@@ -797,6 +804,8 @@ def trends_only(args, tmode, work, out, n):
                      f"spin up on their own from the peers' 22-degree state "
                      f"({trend_stage.run_steps(tmode, steady[0]) - tmode['steps']} steps, intruders in place, "
                      "not averaged).")
+    if left_out:
+        head += ["", f"**Interim:** left out, not finished yet: {', '.join(left_out)}."]
     head += ["", f"Run time: DPM {t_dpm:.0f} s for {len(tmode['runs'])} runs ({args.jobs} in parallel; "
              f"{sum(res['wall'] for res in runs):.0f} s of run wall time in all), model {t_model:.1f} s.",
              ""]

@@ -4,7 +4,8 @@
 until steady and CG segments, the 3-parameter mu(I) fit and its bootstrap,
 both lift forms, the plate, free-intruder and trend stages (the steady
 angle pairs from the base flows' steady states), every report section and
-file, and the trend stage alone on that report's calibration. The numbers of so short a run mean nothing; what
+file, and the trend stage alone on that report's calibration (also as an
+interim section). The numbers of so short a run mean nothing; what
 is tested is that a --full run, which takes hours, does not fail in its
 report, and that `--reuse --report-only` rebuilds the same tables (and
 `--reuse --fit-only` the same fitted law) from the finished runs without
@@ -126,6 +127,15 @@ def trends_alone(build, peers, out, report):
 
     full, part = rows(os.path.join(out, "trends.csv")), rows(os.path.join(alone, "trends.csv"))
     expect(len(part) > 1 and full == part, f"the {len(part) - 1} shared intruders' DPM columns are the full run's")
+    # An interim section while a run still runs (here: its stamp removed).
+    steady = "S2p4_theta26_steady_pair_z15"
+    os.remove(os.path.join(alone, "runs_full", "trends", steady, "wall_seconds.txt"))
+    r = validation(build, peers, alone, "--stages", "trends", "--calibration", out, "--reuse", "--report-only")
+    with open(os.path.join(alone, "trends.csv")) as f:
+        rows_left = f.read()
+    expect(r.returncode == 0 and f"**Interim:** left out, not finished yet: {steady}." in
+           open(os.path.join(alone, "report.md")).read() and steady not in rows_left,
+           f"--reuse --report-only leaves an unfinished run out and names it (rc {r.returncode})")
 
 
 if __name__ == "__main__":
