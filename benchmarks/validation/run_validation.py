@@ -806,9 +806,10 @@ def trends_only(args, tmode, work, out, n):
                      "not averaged).")
     if left_out:
         head += ["", f"**Interim:** left out, not finished yet: {', '.join(left_out)}."]
-    head += ["", f"Run time: DPM {t_dpm:.0f} s for {len(tmode['runs'])} runs ({args.jobs} in parallel; "
-             f"{sum(res['wall'] for res in runs):.0f} s of run wall time in all), model {t_model:.1f} s.",
-             ""]
+    when = (f"{t_dpm:.0f} s in this invocation, {args.jobs} in parallel" if vcommon.RUNS_DONE[0] > 0 else
+            "recorded when they ran; none ran in this invocation")
+    head += ["", f"Run time: the {len(runs)} DPM runs {sum(res['wall'] for res in runs):.0f} s of wall time "
+             f"({when}); the model, every angle and depth with both coefficient sets, {t_model:.1f} s.", ""]
     with open(os.path.join(out, "report.md"), "w") as f:
         f.write("\n".join(head + lines) + "\n")
     log(f"validation (trend stage) done in {time.time() - t0:.0f} s: {out}/report.md")
