@@ -175,7 +175,13 @@ namespace granflow
     prm.leave_subsection();
     declare_material_parameters(prm);
     declare_rheology_parameters(prm);
-    declare_flow_settings(prm);
+    // The chute's shipped solution (scenes/chute.prm): a 1D profile over the
+    // depth, small enough for the direct solver on any sensible mesh.
+    FlowSettings defaults;
+    defaults.eps_hat            = 1e-4;
+    defaults.global_refinements = 2;
+    defaults.linear_solver      = LinearSolverType::direct;
+    declare_flow_settings(prm, defaults);
     prm.enter_subsection("Output");
     prm.declare_entry("Profile points", "201", Integer(2), "Points of profile.csv over the depth");
     prm.leave_subsection();

@@ -171,6 +171,8 @@ namespace granflow
       s.geometry.outer_radius  = prm.get_double("Outer radius");
       s.height                 = prm.get_double("Height");
       s.radial_cells           = prm.get_integer("Radial cells");
+      if (s.radial_cells == 0)
+        s.radial_cells = s.formulation == Formulation::axisymmetric ? 64 : 8;
       s.axial_cells            = prm.get_integer("Axial cells");
       s.circumferential_cells  = prm.get_integer("Azimuthal cells");
       s.skewness               = prm.get_double("Radial grading");
@@ -218,9 +220,12 @@ namespace granflow
     prm.declare_entry("Height", "0.0125", Double(0.),
                       "Height of the (r, z) slab (axisymmetric only; the solution does not "
                       "depend on z) [m]");
-    prm.declare_entry("Radial cells", "4", Integer(1), "Coarse cells across the gap");
+    prm.declare_entry("Radial cells", "0", Integer(0),
+                      "Coarse cells across the gap; 0 = automatic: 64 for the axisymmetric "
+                      "strip (with one axial cell it resolves only r, which is all the "
+                      "solution depends on), 8 for the planar annulus");
     prm.declare_entry("Axial cells", "1", Integer(1), "Coarse cells over the height (axisymmetric)");
-    prm.declare_entry("Azimuthal cells", "8", Integer(3), "Coarse cells around (planar)");
+    prm.declare_entry("Azimuthal cells", "16", Integer(3), "Coarse cells around (planar)");
     prm.declare_entry("Radial grading", "0", Double(0.),
                       "Skewness of the concentric shells towards the inner wall (planar only; "
                       "0 = uniform) [-]");
@@ -236,7 +241,16 @@ namespace granflow
     prm.leave_subsection();
     declare_material_parameters(prm);
     declare_rheology_parameters(prm);
-    declare_flow_settings(prm);
+    // Measured on this cell (benchmarks/couette): the exact solution does not
+    // depend on z, so the axisymmetric strip is one coarse cell high and 64
+    // wide, and Kelly cycles refine at the yield radius: relative L2 error
+    // 2e-7 in ~2 s at eps_hat = 1e-4, against 1.3e-4 in ~11 s on the old
+    // uniform 64 x 16 mesh.
+    FlowSettings defaults;
+    defaults.eps_hat            = 1e-4;
+    defaults.global_refinements = 0;
+    defaults.adaptive_cycles    = 4;
+    declare_flow_settings(prm, defaults);
     prm.enter_subsection("Output");
     prm.declare_entry("Profile points", "201", Integer(2),
                       "Points of profile.csv across the gap");

@@ -32,6 +32,7 @@ namespace granflow
     // Newton
     unsigned int max_newton_iterations = 30;
     double       newton_tolerance      = 1e-10; // relative to the stage-0 residual
+    double       stage_tolerance       = 1e-4;  // reduction of an intermediate stage
     JacobianMode jacobian              = JacobianMode::exact;
     double       spd_safety            = 0.9;
     bool         line_search           = true;
@@ -53,6 +54,8 @@ namespace granflow
     std::string      direct_package       = "Amesos_Mumps";
     double           linear_tolerance_max = 1e-2; // Eisenstat-Walker cap
     unsigned int     max_linear_iterations = 2000;
+    unsigned int     krylov_vectors        = 100;  // FGMRES restart length
+    double           velocity_block_tolerance = 0.1; // 0: one AMG cycle for A^-1
     // Mesh
     unsigned int global_refinements = 3;
     unsigned int adaptive_cycles    = 0;
@@ -63,7 +66,12 @@ namespace granflow
     bool        verbose          = true;
   };
 
-  void declare_flow_settings(dealii::ParameterHandler &prm);
+  /// Declares the Regularisation, Solver and Output sections with a scene's
+  /// own defaults: what works best for that scene, so that a prm naming
+  /// only the scene, its geometry and the rheology runs as well as the
+  /// shipped scene file.
+  void declare_flow_settings(dealii::ParameterHandler &prm,
+                             const FlowSettings       &defaults = FlowSettings());
   FlowSettings parse_flow_settings(dealii::ParameterHandler &prm);
 
   /// The regularisation the solver applies at eps_hat for a scene whose

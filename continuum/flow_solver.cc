@@ -162,7 +162,10 @@ namespace granflow
     // Pieces of Newton
     void assemble(unsigned int flags, const TrilinosWrappers::MPI::Vector &state);
     double residual_norm(const TrilinosWrappers::MPI::Vector &state);
+    /// Newton update by the linear solver; returns its (outer) iterations.
     unsigned int solve_linear(double tolerance);
+    /// CG iterations of the inner velocity solves of the last solve_linear.
+    unsigned int velocity_cg_iterations = 0;
 
     PointFields fields(const Point<dim> &x, const Vector<double> &value,
                        const std::vector<Tensor<1, dim>> &gradient) const;
@@ -197,6 +200,12 @@ namespace granflow
     // (reference viscosity times d) that puts its residual on the scale of
     // the momentum residual in the Newton norm.
     double g_min = 0., fluidity_scale = 1.;
+    // Factor on the continuity rows (reference viscosity / smallest cell of
+    // the first mesh): puts their residual on the momentum residual's scale,
+    // so that |R|, the line search and the linear tolerance see both. The
+    // unscaled continuity residual is ~h/eta of the momentum one and an
+    // iterative solve to 1e-2 in |R| left div u unresolved.
+    double continuity_scale = 1.;
     double smoothing = 0.; // friction smoothing delta of the current stage
 
     AffineConstraints<double> constraints, update_constraints;
@@ -303,12 +312,6 @@ namespace granflow
     hint      = typename Triangulation<dim>::active_cell_iterator();
     dof.distribute_dofs(fe);
     const unsigned int nc = n_components;
-    if (nonlocal && use_iterative())
-      throw std::invalid_argument(
-        "Rheology/Model = nonlocal needs the direct linear solver (set Solver/Linear solver/"
-        "Type = direct, or raise 'Direct solver max dofs' above " +
-        std::to_string(dof.n_dofs()) +
-        "): the block preconditioner has no fluidity block");
     std::vector<unsigned int> block_component(nc, 0);
     block_component[n_vel] = 1;
     if (nonlocal)
@@ -345,9 +348,11 @@ namespace granflow
     // The block preconditioner's matrices exist only where they are used.
     if (use_iterative())
       {
-        for (unsigned int i = 0; i <= n_vel; ++i)
-          for (unsigned int j = 0; j <= n_vel; ++j)
-            coupling[i][j] = ((i == n_vel) == (j == n_vel)) ? DoFTools::always : DoFTools::none;
+        // Blocks (velocity, pressure, fluidity): each couples only within.
+        const auto block_of = [&](unsigned int c) { return c < n_vel ? 0 : c == n_vel ? 1 : 2; };
+        for (unsigned int i = 0; i < nc; ++i)
+          for (unsigned int j = 0; j < nc; ++j)
+            coupling[i][j] = block_of(i) == block_of(j) ? DoFTools::always : DoFTools::none;
         BlockDynamicSparsityPattern bdsp(relevant_blocks);
         DoFTools::make_sparsity_pattern(dof, coupling, bdsp, update_constraints, false);
         SparsityTools::distribute_sparsity_pattern(bdsp, owned, comm, relevant);
@@ -561,14 +566,14 @@ namespace granflow
             // Rows: momentum (kind 0), continuity (1) and the fluidity
             // equation (2), int grad g . grad v + xi^-2 (g - g_loc) v,
             // times fluidity_scale (the r weight is in w).
-            const double wg = w * fluidity_scale;
+            const double wg = w * fluidity_scale, wc = w * continuity_scale;
             for (unsigned int i = 0; i < dpc; ++i)
               {
                 const unsigned int ki = kind[i];
                 if (want_R)
                   cell_R(i) += ki == 0 ? w * (2. * eta * DDi[i] + rho * (Lu * v[i]) -
                                               p_h * div[i] - force * v[i]) :
-                               ki == 1     ? -w * psi[i] * divu :
+                               ki == 1     ? -wc * psi[i] * divu :
                                freeze_fluidity ? 0. :
                                              wg * (grad_g * grad_psi[i] + f_res * psi[i]);
                 if (!want_J && !want_P)
@@ -581,10 +586,13 @@ namespace granflow
                       {
                         if (kj == 0)
                           {
-                            a = w * (2. * eta * scalar_product(Di[j], Di[i]) +
-                                     c_s * DDi[j] * DDi[i] + rho * (Lv_u[j] * v[i]));
+                            // The preconditioner's velocity block drops the
+                            // advection: SPD, for AMG and the inner CG.
+                            const double a_sym = w * (2. * eta * scalar_product(Di[j], Di[i]) +
+                                                      c_s * DDi[j] * DDi[i]);
+                            a = a_sym + w * rho * (Lv_u[j] * v[i]);
                             if (want_P)
-                              cell_P(i, j) += a;
+                              cell_P(i, j) += a_sym;
                           }
                         else if (kj == 1)
                           a = w * psi[j] * (c_p * DDi[i] - div[i]);
@@ -593,17 +601,26 @@ namespace granflow
                       }
                     else if (ki == 1)
                       {
+                        // The Schur complement of the scaled rows is
+                        // continuity_scale B A^-1 B^T ~ continuity_scale M_p / eta.
                         if (kj == 0)
-                          a = -w * psi[i] * div[j];
+                          a = -wc * psi[i] * div[j];
                         else if (kj == 1 && want_P)
-                          cell_P(i, j) += w * psi[i] * psi[j] / eta;
+                          cell_P(i, j) += wc * psi[i] * psi[j] / eta;
                       }
-                    else if (freeze_fluidity)
-                      a = kj == 2 ? wg * psi[j] * psi[i] : 0.;
                     else
-                      a = kj == 0 ? wg * f_u * DDi[j] * psi[i] :
-                          kj == 1 ? wg * f_p * psi[j] * psi[i] :
-                                    wg * (grad_psi[j] * grad_psi[i] + f_g * psi[j] * psi[i]);
+                      {
+                        if (freeze_fluidity)
+                          a = kj == 2 ? wg * psi[j] * psi[i] : 0.;
+                        else
+                          a = kj == 0 ? wg * f_u * DDi[j] * psi[i] :
+                              kj == 1 ? wg * f_p * psi[j] * psi[i] :
+                                        wg * (grad_psi[j] * grad_psi[i] + f_g * psi[j] * psi[i]);
+                        // The fluidity block of the preconditioner: the
+                        // g-g part of the Jacobian (screened Poisson).
+                        if (want_P && kj == 2)
+                          cell_P(i, j) += a;
+                      }
                     cell_J(i, j) += a;
                   }
               }
@@ -690,28 +707,59 @@ namespace granflow
     class BlockTriangularPreconditioner
     {
     public:
-      BlockTriangularPreconditioner(const TrilinosWrappers::SparseMatrix &J,
+      /// Upper block-triangular [A B^T C; 0 S 0; 0 0 K]^-1 for the
+      /// monolithic Jacobian, the fluidity block (C, K) present for the
+      /// nonlocal model only: g = K^-1 r_g (one AMG cycle on the screened
+      /// Poisson block), p = -S^-1 r_p with S ~ continuity_scale M_p / eta,
+      /// u = A^-1 (r_u - B^T p - C g). The dependence of the fluidity on u
+      /// and p (lower blocks) is left to the outer FGMRES.
+      ///
+      /// A_tolerance = 0: one AMG cycle stands for A^-1; otherwise CG on the
+      /// SPD velocity block A, preconditioned by that cycle, to this relative
+      /// tolerance (the outer FGMRES is flexible, so an inexact inner solve
+      /// is allowed). One cycle degrades with the viscosity contrast of a
+      /// creeping plug (mu(I): FGMRES did not converge in 2000 iterations);
+      /// the inner solve keeps the outer count at a few.
+      ///
+      /// The monolithic vectors' local entries are the velocity block's,
+      /// then the pressure block's (then the fluidity block's), so the split
+      /// is contiguous copies.
+      BlockTriangularPreconditioner(const TrilinosWrappers::SparseMatrix    &J,
+                                    const TrilinosWrappers::SparseMatrix    &A,
                                     const TrilinosWrappers::PreconditionAMG &A_inv,
                                     const TrilinosWrappers::PreconditionILU &S_inv,
-                                    const std::vector<IndexSet> &owned_blocks,
-                                    MPI_Comm comm)
-        : J(J), A_inv(A_inv), S_inv(S_inv)
+                                    const TrilinosWrappers::PreconditionAMG *K_inv,
+                                    const std::vector<IndexSet>             &owned_blocks,
+                                    double A_tolerance, MPI_Comm comm)
+        : J(J), A(A), A_inv(A_inv), S_inv(S_inv), K_inv(K_inv), A_tolerance(A_tolerance)
       {
         u_in.reinit(owned_blocks[0], comm);
         u_out.reinit(owned_blocks[0], comm);
         p_in.reinit(owned_blocks[1], comm);
         p_out.reinit(owned_blocks[1], comm);
+        if (K_inv)
+          {
+            g_in.reinit(owned_blocks[2], comm);
+            g_out.reinit(owned_blocks[2], comm);
+          }
       }
 
       void vmult(TrilinosWrappers::MPI::Vector &dst,
                  const TrilinosWrappers::MPI::Vector &src) const
       {
-        const std::size_t nu = u_in.locally_owned_size(), np = p_in.locally_owned_size();
+        const std::size_t nu = u_in.locally_owned_size(), np = p_in.locally_owned_size(),
+                          ng = K_inv ? g_in.locally_owned_size() : 0;
         const double *s = src.trilinos_vector()[0];
         std::copy(s + nu, s + nu + np, p_in.trilinos_vector()[0]);
         S_inv.vmult(p_out, p_in);
         p_out *= -1.;
-        // u = A^-1 (r_u - B^T p): B^T p from the Jacobian applied to (0, p).
+        if (K_inv)
+          {
+            std::copy(s + nu + np, s + nu + np + ng, g_in.trilinos_vector()[0]);
+            K_inv->vmult(g_out, g_in);
+          }
+        // u = A^-1 (r_u - B^T p - C g): the coupling terms from the Jacobian
+        // applied to (0, p, g).
         if (tmp.size() == 0)
           {
             tmp.reinit(src, true);
@@ -720,22 +768,48 @@ namespace granflow
         double *t = tmp.trilinos_vector()[0];
         std::fill(t, t + nu, 0.);
         std::copy(p_out.trilinos_vector()[0], p_out.trilinos_vector()[0] + np, t + nu);
+        if (K_inv)
+          std::copy(g_out.trilinos_vector()[0], g_out.trilinos_vector()[0] + ng, t + nu + np);
         J.vmult(tmp2, tmp);
         const double *t2 = tmp2.trilinos_vector()[0];
         double       *ui = u_in.trilinos_vector()[0];
         for (std::size_t k = 0; k < nu; ++k)
           ui[k] = s[k] - t2[k];
-        A_inv.vmult(u_out, u_in);
+        if (A_tolerance > 0.)
+          {
+            u_out = 0.;
+            SolverControl control(inner_max, A_tolerance * u_in.l2_norm(), false, false);
+            SolverCG<TrilinosWrappers::MPI::Vector> cg(control);
+            try
+              {
+                cg.solve(A, u_out, u_in, A_inv);
+              }
+            catch (const SolverControl::NoConvergence &)
+              {
+                // Keep the inexact result: FGMRES only needs a fair approximation.
+              }
+            inner_iterations += control.last_step();
+          }
+        else
+          A_inv.vmult(u_out, u_in);
         double *d = dst.trilinos_vector()[0];
         std::copy(u_out.trilinos_vector()[0], u_out.trilinos_vector()[0] + nu, d);
         std::copy(p_out.trilinos_vector()[0], p_out.trilinos_vector()[0] + np, d + nu);
+        if (K_inv)
+          std::copy(g_out.trilinos_vector()[0], g_out.trilinos_vector()[0] + ng, d + nu + np);
       }
 
+      /// CG iterations of all inner velocity solves so far.
+      mutable unsigned int inner_iterations = 0;
+
     private:
-      const TrilinosWrappers::SparseMatrix    &J;
+      static constexpr unsigned int            inner_max = 200;
+      const TrilinosWrappers::SparseMatrix    &J, &A;
       const TrilinosWrappers::PreconditionAMG &A_inv;
       const TrilinosWrappers::PreconditionILU &S_inv;
-      mutable TrilinosWrappers::MPI::Vector    u_in, u_out, p_in, p_out, tmp, tmp2;
+      const TrilinosWrappers::PreconditionAMG *K_inv;
+      const double                             A_tolerance;
+      mutable TrilinosWrappers::MPI::Vector    u_in, u_out, p_in, p_out, g_in, g_out, tmp, tmp2;
     };
   } // namespace
 
@@ -746,6 +820,7 @@ namespace granflow
     rhs *= -1.;
     update = 0.;
     unsigned int iterations = 1;
+    velocity_cg_iterations  = 0;
     if (!use_iterative())
       {
         SolverControl                            control(1, 0.);
@@ -770,11 +845,22 @@ namespace granflow
         A_inv.initialize(preconditioner_matrix.block(0, 0), amg);
         TrilinosWrappers::PreconditionILU S_inv;
         S_inv.initialize(preconditioner_matrix.block(1, 1));
+        TrilinosWrappers::PreconditionAMG K_inv;
+        if (nonlocal)
+          {
+            TrilinosWrappers::PreconditionAMG::AdditionalData scalar;
+            scalar.elliptic              = true;
+            scalar.higher_order_elements = true;
+            K_inv.initialize(preconditioner_matrix.block(2, 2), scalar);
+          }
 
-        const BlockTriangularPreconditioner P(jacobian, A_inv, S_inv, owned_blocks, comm);
+        const BlockTriangularPreconditioner P(jacobian, preconditioner_matrix.block(0, 0), A_inv,
+                                              S_inv, nonlocal ? &K_inv : nullptr, owned_blocks,
+                                              settings.velocity_block_tolerance, comm);
         SolverControl control(settings.max_linear_iterations, tolerance * rhs.l2_norm());
         SolverFGMRES<TrilinosWrappers::MPI::Vector> gmres(
-          control, SolverFGMRES<TrilinosWrappers::MPI::Vector>::AdditionalData(100));
+          control,
+          SolverFGMRES<TrilinosWrappers::MPI::Vector>::AdditionalData(settings.krylov_vectors));
         try
           {
             gmres.solve(jacobian, update, rhs, P);
@@ -787,6 +873,7 @@ namespace granflow
             throw NewtonFailure(msg.str());
           }
         iterations = control.last_step();
+        velocity_cg_iterations = P.inner_iterations;
       }
     update_constraints.distribute(update);
     return iterations;
@@ -806,7 +893,13 @@ namespace granflow
     double res = residual.l2_norm();
     if (residual_scale == 0.)
       residual_scale = res > 0. ? res : 1.;
-    const double target = settings.newton_tolerance * residual_scale;
+    // A stage before the end of the continuation only has to give the next
+    // one a start inside Newton's basin: its residual need fall by
+    // Stage tolerance only (the next stage starts ~1e3 above that anyway).
+    const bool intermediate =
+      stage.eps_hat > settings.eps_hat * (1. + 1e-9) || stage.driving < 1. - 1e-12;
+    const double target = std::max(settings.newton_tolerance * residual_scale,
+                                   intermediate ? settings.stage_tolerance * res : 0.);
     pcout << "Stage " << current_stage << " (" << stage.name << ", eps_hat = " << stage.eps_hat
           << ", driving = " << stage.driving;
     if (nonlocal)
@@ -933,7 +1026,10 @@ namespace granflow
           (rate > 0. && rate < 1. && res > target) ? std::log(target / res) / std::log(rate) : 0.;
         pcout << "  Newton " << std::setw(2) << it + 1 << "  |R| = " << std::scientific
               << std::setprecision(3) << res << "  step " << std::defaultfloat << alpha
-              << "  linear its " << lin << "  t = " << std::fixed << std::setprecision(2)
+              << "  linear its " << lin;
+        if (velocity_cg_iterations > 0)
+          pcout << " (velocity CG " << velocity_cg_iterations << ")";
+        pcout << "  t = " << std::fixed << std::setprecision(2)
               << timer.wall_time() << " s  stage ETA " << std::max(0., remaining) * per_it
               << " s" << std::defaultfloat << std::setprecision(6) << std::endl;
       }
@@ -1000,6 +1096,8 @@ namespace granflow
     timer.restart();
     scene.make_grid(tria);
     tria.refine_global(settings.global_refinements);
+    continuity_scale = scene.reference_viscosity() /
+                       Utilities::MPI::min(GridTools::minimal_cell_diameter(tria, mapping), comm);
 
     // Continuation plan: Stokes start, velocity ramp at the first eps_hat,
     // then eps_hat down to its target.
@@ -1094,9 +1192,11 @@ namespace granflow
         // then the whole continuation is repeated on the new mesh, which is
         // what converged on the first one. (Repeating only the last eps
         // decades from the interpolated field was tried first: for mu(I) at
-        // eps_hat = 1e-3 it stalls as well.)
+        // eps_hat = 1e-3 it stalls as well, and so it did from eps_hat = 1e-2
+        // for a target of 1e-4 with the continuity rows scaled.)
+        const std::string prefix = "adaptive cycle " + std::to_string(cycle);
         ++current_stage;
-        stages.push_back({"adaptive cycle " + std::to_string(cycle), settings.eps_hat, 1.});
+        stages.push_back({prefix, settings.eps_hat, 1.});
         try
           {
             // A start inside the basin converges in a handful of
@@ -1108,7 +1208,7 @@ namespace granflow
             pcout << "Adaptive cycle " << cycle << ": " << failure.what()
                   << "\n  -> the continuation again, from a Stokes start on the new mesh"
                   << std::endl;
-            continuation("adaptive cycle " + std::to_string(cycle) + ", ");
+            continuation(prefix + ", ");
           }
         ghosted = solution;
         pcout << "Adaptive cycle " << cycle << ": " << tria.n_global_active_cells() << " cells, "

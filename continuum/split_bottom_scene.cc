@@ -148,7 +148,16 @@ namespace granflow
     prm.leave_subsection();
     declare_material_parameters(prm);
     declare_rheology_parameters(prm);
-    declare_flow_settings(prm);
+    // Measured on this cell (benchmarks/split_bottom): the coarse mesh of
+    // Geometry refined once, Kelly cycles until the band fits settle, and
+    // FGMRES with the block preconditioner (mu_e 6 s; KLU 170 s), for every
+    // rheology including the nonlocal one (its fluidity block).
+    FlowSettings defaults;
+    defaults.eps_hat            = 1e-4;
+    defaults.global_refinements = 1;
+    defaults.adaptive_cycles    = 4;
+    defaults.linear_solver      = LinearSolverType::iterative;
+    declare_flow_settings(prm, defaults);
     prm.enter_subsection("Output");
     prm.declare_entry("Profile heights", "0.25, 0.5, 0.75, 1", List(Double(0., 1.)),
                       "z/H of the omega(r) profiles and band fits, comma-separated (1 = free "

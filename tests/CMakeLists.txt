@@ -26,7 +26,8 @@ foreach(solver direct iterative)
     COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/mpi_ranks_agree.py
       $<TARGET_FILE:granflow> ${PROJECT_SOURCE_DIR}/scenes/couette.prm
       ${CMAKE_CURRENT_BINARY_DIR}/test_output/mpi_${solver}
-      --set "Solver/Global refinements=2" --set "Regularisation/eps_hat=1e-3"
+      --set "Geometry/Radial cells=16" --set "Solver/Adaptive cycles=2"
+      --set "Regularisation/eps_hat=1e-3"
       --set "Solver/Linear solver/Type=${solver}")
   set_tests_properties(couette_mpi_1_vs_2_ranks_${solver} PROPERTIES TIMEOUT 600)
 endforeach()

@@ -24,9 +24,9 @@ namespace
 {
   const std::string scene_file = std::string(GRANFLOW_SOURCE_DIR) + "/scenes/couette.prm";
 
-  /// Run the Couette scene with overrides and return its summary.csv row.
-  std::map<std::string, std::string> run(std::vector<std::string> overrides,
-                                         const std::string       &name)
+  /// Run the Couette scene as the overrides leave it; its summary.csv row.
+  std::map<std::string, std::string> run_scene(std::vector<std::string> overrides,
+                                               const std::string       &name)
   {
     const std::string dir = "test_output/" + name;
     overrides.push_back("Output/Directory=" + dir);
@@ -45,6 +45,17 @@ namespace
     while (std::getline(h, key, ',') && std::getline(r, value, ','))
       out[key] = value;
     return out;
+  }
+
+  /// The same on the uniform meshes of the refinement studies (the scene's
+  /// defaults are adaptive): 4 radial cells times 2^N, 8 around in the
+  /// planar annulus. Given first, so that a test's own overrides win.
+  std::map<std::string, std::string> run(std::vector<std::string> overrides,
+                                         const std::string       &name)
+  {
+    overrides.insert(overrides.begin(), {"Geometry/Radial cells=4", "Geometry/Azimuthal cells=8",
+                                         "Solver/Adaptive cycles=0"});
+    return run_scene(overrides, name);
   }
 
   double num(const std::map<std::string, std::string> &m, const std::string &k)
@@ -82,10 +93,21 @@ TEST(CouetteSolver, MuIMatchesTheSemiAnalyticReference)
   EXPECT_GT(num(axi, "ill_posed_fraction"), 0.);
 }
 
+TEST(CouetteSolver, ShippedSceneMeetsItsAccuracy)
+{
+  // scenes/couette.prm as shipped (its declared mesh and adaptivity): the
+  // relative L2 error of u_theta against the eps_hat reference is ~2e-7.
+  const auto m = run_scene({}, "shipped");
+  EXPECT_LT(num(m, "l2_rel_u"), 1e-6);
+  EXPECT_LT(num(m, "max_rel_u"), 1e-6);
+}
+
 TEST(CouetteSolver, ExactNewtonNeedsAtMostEightIterationsPerStage)
 {
-  // The scene's continuation (eps_hat from 1 down to 1e-4 by sqrt(10)).
-  const auto r = run({"Regularisation/eps_hat=1e-4", "Solver/Global refinements=3"}, "per_stage");
+  // eps_hat from 1 down to 1e-4 by sqrt(10).
+  const auto r = run({"Regularisation/eps_hat=1e-4", "Regularisation/eps_hat factor=3.16227766",
+                      "Solver/Global refinements=3"},
+                     "per_stage");
   EXPECT_LE(num(r, "newton_max_per_stage"), 8.);
 }
 

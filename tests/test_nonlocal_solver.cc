@@ -54,7 +54,10 @@ namespace
 
   void run_couette_nonlocal(const std::string &dir, std::vector<std::string> extra = {})
   {
-    std::vector<std::string> o = {"Rheology/Model=nonlocal", "Solver/Global refinements=2",
+    // The uniform 16-cell mesh of the refinement study (the scene's
+    // defaults are a 64-cell strip with Kelly cycles).
+    std::vector<std::string> o = {"Rheology/Model=nonlocal", "Geometry/Radial cells=4",
+                                  "Solver/Adaptive cycles=0", "Solver/Global refinements=2",
                                   "Regularisation/eps_hat=1e-6", "Output/Directory=" + dir,
                                   "Output/VTU=false", "Output/Verbose=false"};
     o.insert(o.end(), extra.begin(), extra.end());
@@ -153,16 +156,16 @@ TEST(NonlocalSolver, JacobianMatchesFiniteDifferencesOnASplitBottomCell)
     }
 }
 
-TEST(NonlocalSolver, IterativeSolverIsAClearError)
+TEST(NonlocalSolver, IterativeSolverMatchesTheDirectOne)
 {
-  try
-    {
-      run_couette_nonlocal("test_output/nonlocal_iterative",
-                           {"Solver/Linear solver/Type=iterative"});
-      FAIL() << "expected an error";
-    }
-  catch (const std::invalid_argument &e)
-    {
-      EXPECT_NE(std::string(e.what()).find("direct"), std::string::npos) << e.what();
-    }
+  // FGMRES with the fluidity block in the preconditioner converges to the
+  // direct solver's discrete solution (both to the Newton tolerance).
+  run_couette_nonlocal("test_output/nonlocal_direct", {"Solver/Linear solver/Type=direct"});
+  run_couette_nonlocal("test_output/nonlocal_iterative", {"Solver/Linear solver/Type=iterative"});
+  const auto direct    = read_csv("test_output/nonlocal_direct/summary.csv").at(0);
+  const auto iterative = read_csv("test_output/nonlocal_iterative/summary.csv").at(0);
+  EXPECT_NEAR(iterative.at("l2_rel_u"), direct.at("l2_rel_u"), 1e-7);
+  EXPECT_NEAR(iterative.at("l2_rel_gdot"), direct.at("l2_rel_gdot"), 1e-5);
+  // The outer iterations stay few (the bound: 150 per Newton step).
+  EXPECT_LT(iterative.at("linear_total"), 150. * iterative.at("newton_total"));
 }

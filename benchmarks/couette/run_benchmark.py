@@ -68,6 +68,11 @@ ERR_COLS = ["l2_rel_u", "max_rel_u", "l2_rel_u_unregularised", "max_rel_u_unregu
 # running granflow
 # ----------------------------------------------------------------------------
 
+UNIFORM = {"Geometry/Radial cells": 4, "Geometry/Azimuthal cells": 8,
+           "Solver/Adaptive cycles": 0, "Regularisation/eps_hat start": 1,
+           "Regularisation/eps_hat factor": 3.16227766}
+
+
 class Runner:
     def __init__(self, binary, scene, out, timeout):
         self.binary, self.scene, self.out, self.timeout = binary, scene, out, timeout
@@ -82,7 +87,11 @@ class Runner:
         if os.path.isdir(d):
             shutil.rmtree(d)
         os.makedirs(d)
-        allsets = dict(sets)
+        # The studies' uniform meshes (4 radial cells x 2^N, 8 around) and
+        # continuation (sqrt(10) per stage) unless a run asks for the
+        # scene's adaptive defaults (mesh = "adaptive").
+        allsets = {} if sets.get("mesh") == "adaptive" else dict(UNIFORM)
+        allsets.update({k: v for k, v in sets.items() if k != "mesh"})
         allsets.update({"Output/Directory": d, "Output/VTU": "false", "Output/Verbose": "false"})
         cmd = [self.binary, self.scene]
         for k, v in allsets.items():
@@ -268,11 +277,35 @@ def refinement_study(runner, cfg):
                         row.update(res["summary"])
                         row["eps_hat"] = eps
                     rows.append(row)
+    # The scene's declared defaults (64 radial cells, one high; factor 10 per
+    # stage) with 0..N Kelly cycles: the adaptive lines of the plot.
+    for eps in cfg["eps"]:
+        for k in cfg["adaptive_cycles"]:
+            sets = {"mesh": "adaptive", "Geometry/Formulation": "axisymmetric",
+                    "Rheology/Model": "mu_I", "Regularisation/eps_hat": eps,
+                    "Solver/Adaptive cycles": k}
+            res = runner.run(f"study_axisymmetric_adaptive_eps{eps}_cycles{k}", sets,
+                             timeout=cfg["study_timeout"])
+            row = {"study": "adaptive", "tag": res["tag"], "status": res["status"],
+                   "message": res["message"], "formulation": "axisymmetric", "rheology": "mu_I",
+                   "jacobian": "exact", "eps_hat": eps, "refinements": k, "max_iterations": 30,
+                   "elapsed_s": f"{res['elapsed_s']:.3f}",
+                   "newton_done": res.get("hist_iterations", ""),
+                   "failed_stage": "" if res["status"] == "ok" else res.get("hist_last_stage", ""),
+                   "last_residual": res.get("hist_last_residual", ""),
+                   "stage_iterations": res.get("hist_stage_iterations", ""),
+                   "T_reg": res.get("T_reg", ""), "T_unreg": res.get("T_unreg", ""),
+                   "_profile": res.get("profile_file")}
+            if res["status"] == "ok":
+                row.update(res["summary"])
+                row["eps_hat"] = eps
+                row["refinements"] = k
+            rows.append(row)
     # observed orders between successive refinements (h halves per refinement)
     for r in rows:
         for c in ERR_COLS:
             r["order_" + c] = ""
-    key = lambda r: (r["formulation"], r["jacobian"], r["eps_hat"])
+    key = lambda r: (r["study"], r["formulation"], r["jacobian"], r["eps_hat"])
     for r in rows:
         if r["status"] != "ok":
             continue
@@ -295,10 +328,11 @@ STUDY_COLS = (["study", "tag", "status", "message"] + SUMMARY_COLS +
 def plot_error_vs_runtime(rows, path, path_conv):
     colours = {1e-2: "tab:blue", 1e-3: "tab:orange", 1e-4: "tab:green"}
     markers = {"axisymmetric": "o", "planar": "s"}
-    styles = {"exact": "-", "zeroed": "--"}
+    styles = {"exact": "-", "zeroed": "--", "adaptive": "-."}
     groups = {}
     for r in rows:
-        groups.setdefault((r["formulation"], float(r["eps_hat"]), r["jacobian"]), []).append(r)
+        jac = r["jacobian"] if r.get("study", "refinement") == "refinement" else "adaptive"
+        groups.setdefault((r["formulation"], float(r["eps_hat"]), jac), []).append(r)
     fig, ax = plt.subplots(figsize=(11, 6.2))
     fig2, ax2 = plt.subplots(figsize=(11, 6.2))
     failed_notes = []
@@ -310,7 +344,8 @@ def plot_error_vs_runtime(rows, path, path_conv):
             lab += f" ({len(bad)} failed)"
             failed_notes.append(f"{form} {jac} eps_hat={eps:g}: refinements "
                                 f"{','.join(str(b['refinements']) for b in bad)} {bad[0]['status']}")
-        kw = dict(color=colours.get(eps, "k"), ls=styles[jac], marker=markers[form],
+        kw = dict(color=colours.get(eps, "k"), ls=styles[jac],
+                  marker="*" if jac == "adaptive" else markers[form],
                   mfc="none" if jac == "zeroed" else None, ms=6)
         if ok:
             t = [float(r["wall_time_s"]) for r in ok]
@@ -328,7 +363,8 @@ def plot_error_vs_runtime(rows, path, path_conv):
     ax.axhline(1e-4, color="grey", lw=0.6, ls=":")
     ax.set_xlabel("wall time [s] (granflow, 1 rank, shared 2-core machine)")
     ax.set_ylabel(r"relative $L^2$ error of $u_\theta$ vs regularised reference")
-    ax.set_title("Couette cell, mu(I): error vs run time (numbers = refinements)")
+    ax.set_title("Couette cell, mu(I): error vs run time (numbers = refinements; "
+                 "adaptive: Kelly cycles)")
     ax.grid(True, which="both", lw=0.3)
     ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     fig.subplots_adjust(left=0.08, right=0.66, top=0.93, bottom=0.22 if failed_notes else 0.1)
@@ -648,12 +684,14 @@ def config(quick):
     if quick:
         cfg = {"eps": [1e-2, 1e-3, 1e-4], "axi_exact": [2, 3], "axi_zeroed": [2],
                "pla_exact": [1, 2], "pla_zeroed": [1], "zeroed_max_its": 1000,
-               "study_timeout": 300, "ext_ref": 2, "ext_timeout": 120}
+               "study_timeout": 300, "ext_ref": 2, "ext_timeout": 120,
+               "adaptive_cycles": [0, 2, 4]}
     else:
         # planar refinement 4 (74k dofs) costs ~160 s per run: only eps_hat = 1e-4
         cfg = {"eps": [1e-2, 1e-3, 1e-4], "axi_exact": [2, 3, 4, 5], "axi_zeroed": [2, 3],
                "pla_exact": [1, 2, 3, (4, [1e-4])], "pla_zeroed": [1, 2],
                "zeroed_max_its": 1000, "study_timeout": 400, "ext_ref": 4, "ext_timeout": 300,
+               "adaptive_cycles": [0, 1, 2, 3, 4, 5],
                "ext_extra": [
                    ("Omega=1e-3, ref 5", {"Driving/Inner angular velocity": 1e-3,
                                           "Solver/Global refinements": 5},
