@@ -1101,7 +1101,8 @@ namespace granflow
 
     // Continuation plan: Stokes start, velocity ramp at the first eps_hat,
     // then eps_hat down to its target.
-    const double eps_first = std::max(settings.eps_hat, settings.eps_hat_start);
+    // Raised (times 10, at most 3 times) when the first stage fails.
+    double eps_first = std::max(settings.eps_hat, settings.eps_hat_start);
     // Nonlocal model: the friction smoothing follows eps,
     // delta = max(target, start sqrt(eps_hat / eps_hat start)), and is at
     // its target in the last eps_hat stage and the adaptive cycles. (A
@@ -1122,49 +1123,68 @@ namespace granflow
     // Stokes start, velocity ramp at the first eps_hat, eps_hat down to its
     // target; `prefix` names the stages of a repeat on a refined mesh.
     const auto continuation = [&](const std::string &prefix) {
-      current_driving = 1. / n_ramp;
-      smoothing       = smoothing_at(eps_first);
-      make_constraints(current_driving);
-      solution = 0.;
-      apply_boundary_values();
-      if (nonlocal)
-        {
-          // Start the fluidity at the reference shear rate: the Stokes stage
-          // solves the (nonlinear) fluidity equation in the Stokes flow.
-          for (const auto i : owned)
-            if (i >= n_u + n_p)
-              solution(i) = scene.reference_shear_rate();
-          solution.compress(VectorOperation::insert);
-          ghosted = solution;
-        }
+      // A first stage that fails (the nonlocal model at a small Omega: the
+      // driving stage at eps_hat start) is retried from a Stokes start at a
+      // ten times larger eps_hat, at most 3 times.
+      for (unsigned int attempt = 0;; ++attempt)
+        try
+          {
+            current_driving = 1. / n_ramp;
+            smoothing       = smoothing_at(eps_first);
+            make_constraints(current_driving);
+            solution = 0.;
+            apply_boundary_values();
+            if (nonlocal)
+              {
+                // Start the fluidity at the reference shear rate: the Stokes stage
+                // solves the (nonlinear) fluidity equation in the Stokes flow.
+                for (const auto i : owned)
+                  if (i >= n_u + n_p)
+                    solution(i) = scene.reference_shear_rate();
+                solution.compress(VectorOperation::insert);
+                ghosted = solution;
+              }
 
-      // Nonlocal model: the Stokes flow with g frozen, then g set to the
-      // local flowing root of that flow (set_local_fluidity); every later
-      // stage is coupled. (One Newton from u = 0 for both, or the fluidity
-      // equation solved alone in the Stokes flow, stalled on the deeper
-      // cells.)
-      stokes_start    = true;
-      freeze_fluidity = nonlocal != nullptr;
-      ++current_stage;
-      stages.push_back({prefix + "stokes start", eps_first, current_driving});
-      solve_stage(stages.back());
-      if (nonlocal)
-        {
-          freeze_fluidity = false;
-          set_local_fluidity();
-        }
-      stokes_start = false;
+            // Nonlocal model: the Stokes flow with g frozen, then g set to the
+            // local flowing root of that flow (set_local_fluidity); every later
+            // stage is coupled. (One Newton from u = 0 for both, or the fluidity
+            // equation solved alone in the Stokes flow, stalled on the deeper
+            // cells.)
+            stokes_start    = true;
+            freeze_fluidity = nonlocal != nullptr;
+            ++current_stage;
+            stages.push_back({prefix + "stokes start", eps_first, current_driving});
+            solve_stage(stages.back());
+            if (nonlocal)
+              {
+                freeze_fluidity = false;
+                set_local_fluidity();
+              }
+            stokes_start = false;
 
-      for (unsigned int k = 1; k <= n_ramp; ++k)
-        {
-          current_driving = double(k) / n_ramp;
-          make_constraints(current_driving);
-          apply_boundary_values();
-          ++current_stage;
-          stages.push_back({prefix + "driving " + std::to_string(k) + "/" + std::to_string(n_ramp),
-                            eps_first, current_driving});
-          solve_stage(stages.back());
-        }
+            for (unsigned int k = 1; k <= n_ramp; ++k)
+              {
+                current_driving = double(k) / n_ramp;
+                make_constraints(current_driving);
+                apply_boundary_values();
+                ++current_stage;
+                stages.push_back({prefix + "driving " + std::to_string(k) + "/" +
+                                    std::to_string(n_ramp),
+                                  eps_first, current_driving});
+                solve_stage(stages.back());
+              }
+            break;
+          }
+        catch (const NewtonFailure &failure)
+          {
+            if (attempt == 3)
+              throw NewtonFailure(std::string(failure.what()) +
+                                  " The first stage failed from eps_hat start up to " +
+                                  std::to_string(eps_first) + " as well.");
+            eps_first *= 10.;
+            pcout << "  -> the first stage failed: from a Stokes start again at eps_hat = "
+                  << eps_first << std::endl;
+          }
       descend_eps(prefix, eps_first, smoothing_at);
     };
 
@@ -1193,7 +1213,10 @@ namespace granflow
         // what converged on the first one. (Repeating only the last eps
         // decades from the interpolated field was tried first: for mu(I) at
         // eps_hat = 1e-3 it stalls as well, and so it did from eps_hat = 1e-2
-        // for a target of 1e-4 with the continuity rows scaled.)
+        // for a target of 1e-4 with the continuity rows scaled, and from the
+        // state converged at eps_hat = 1e-2 on the old mesh carried along:
+        // on the refined split-bottom mesh mu(I), ill-posed at the free
+        // surface's large I, needs sqrt(10) steps already below 1e-1.)
         const std::string prefix = "adaptive cycle " + std::to_string(cycle);
         ++current_stage;
         stages.push_back({prefix, settings.eps_hat, 1.});

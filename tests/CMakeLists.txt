@@ -53,6 +53,16 @@ add_test(NAME split_bottom_nonlocal_step_control
 set_tests_properties(split_bottom_nonlocal_step_control PROPERTIES TIMEOUT 300
   PASS_REGULAR_EXPRESSION "PASS")
 
+# The first stage's retry: the same cell from the mu_e scene with only
+# Rheology/Model = nonlocal fails in its driving stage at eps_hat start = 1
+# and converges from a Stokes start at eps_hat = 10 (~35 s).
+add_test(NAME split_bottom_nonlocal_first_stage_retry
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/continuation_step_control.py
+    $<TARGET_FILE:granflow> ${PROJECT_SOURCE_DIR}/scenes/split_bottom.prm
+    ${CMAKE_CURRENT_BINARY_DIR}/test_output/nonlocal_first_stage --first-stage)
+set_tests_properties(split_bottom_nonlocal_first_stage_retry PROPERTIES TIMEOUT 300
+  PASS_REGULAR_EXPRESSION "PASS")
+
 # A deep cell (H/R_s = 0.94, mu_e): the band closes below the surface (the
 # dome regime), and the printout and band_fits.csv say so (status column,
 # no R_c or W) instead of giving a centre outside the cell (~10 s).

@@ -8,7 +8,7 @@ the shipped release points lie above a 0.01 m fill). One granflow at a time,
 one rank, a time-out per case.
 
 Outputs in OUT (default benchmarks/split_bottom/results_sweep):
-  sweep.csv   one row per case. Columns: model, fill_height_m, omega_rad_s,
+  sweep.csv   one row per case. Columns: scene, model, fill_height_m, omega_rad_s,
               status (ok | failed | timeout), wall_s (whole process),
               newton_total, newton_max_per_stage, outer_max (largest number
               of FGMRES iterations of one Newton step), outer_mean, n_dofs
@@ -50,7 +50,7 @@ def run_case(binary, scene, out, model, height, omega, timeout):
     except subprocess.TimeoutExpired:
         status, message = "timeout", f"no result within {timeout} s"
     wall = time.time() - t0
-    row = dict(model=model, fill_height_m=height, omega_rad_s=omega, status=status,
+    row = dict(scene=os.path.basename(scene), model=model, fill_height_m=height, omega_rad_s=omega, status=status,
                wall_s=round(wall, 2), newton_total="", newton_max_per_stage="",
                outer_max="", outer_mean="", n_dofs="", surface_status="", message=message)
     hist = os.path.join(d, "newton_history.csv")
@@ -122,12 +122,12 @@ def main():
     fast = sum(r["status"] == "ok" and float(r["wall_s"]) <= 60. for r in rows)
     with open(os.path.join(a.out, "sweep.md"), "w") as f:
         f.write(f"{ok}/{len(rows)} cases converge, {fast} of them within 60 s.\n\n")
-        f.write("| model | H [m] | Omega [rad/s] | status | wall [s] | Newton | max/stage "
+        f.write("| scene | model | H [m] | Omega [rad/s] | status | wall [s] | Newton | max/stage "
                 "| outer max | outer mean | DoFs | surface band | message |\n")
-        f.write("|---|---|---|---|---|---|---|---|---|---|---|---|\n")
+        f.write("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n")
         for r in rows:
-            f.write("| " + " | ".join(str(r[k]) for k in
-                    ["model", "fill_height_m", "omega_rad_s", "status", "wall_s", "newton_total",
+            f.write("| " + " | ".join(str(r.get(k, "")) for k in
+                    ["scene", "model", "fill_height_m", "omega_rad_s", "status", "wall_s", "newton_total",
                      "newton_max_per_stage", "outer_max", "outer_mean", "n_dofs",
                      "surface_status", "message"]) + " |\n")
     try:
