@@ -42,7 +42,9 @@ namespace granflow
                       "0 switches it off (mu_e, mu_f) [-]");
     prm.declare_entry("eps_hat start", text(d.eps_hat_start), Double(0.),
                       "Continuation starts at this eps_hat (or at eps_hat if "
-                      "smaller) and divides by 'eps_hat factor' per stage [-]");
+                      "smaller) and divides by 'eps_hat factor' per stage; a first stage "
+                      "that fails is retried from a ten times larger value, at most 3 "
+                      "times [-]");
     prm.declare_entry("eps_hat factor", text(d.eps_hat_factor), Double(1.0000001),
                       "eps_hat is divided by this (> 1) from one continuation stage to the "
                       "next, down to eps_hat [-]");
