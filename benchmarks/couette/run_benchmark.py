@@ -243,6 +243,29 @@ def l2_rel_profile(r, a, b):
 # 1. refinement study
 # ----------------------------------------------------------------------------
 
+def study_row(study, res, form, jac, eps, level, max_iterations):
+    """One row of error_vs_runtime.csv from a run's result. `level` is the
+    mesh's position on its line: the global refinements of a uniform mesh,
+    the Kelly cycles of an adaptive one (the summary's own `refinements`
+    column, the global refinements, is replaced by it)."""
+    row = {"study": study, "tag": res["tag"], "status": res["status"],
+           "message": res["message"], "formulation": form, "rheology": "mu_I",
+           "jacobian": jac, "eps_hat": eps, "refinements": level,
+           "max_iterations": max_iterations,
+           "elapsed_s": f"{res['elapsed_s']:.3f}",
+           "newton_done": res.get("hist_iterations", ""),
+           "failed_stage": "" if res["status"] == "ok" else res.get("hist_last_stage", ""),
+           "last_residual": res.get("hist_last_residual", ""),
+           "stage_iterations": res.get("hist_stage_iterations", ""),
+           "T_reg": res.get("T_reg", ""), "T_unreg": res.get("T_unreg", ""),
+           "_profile": res.get("profile_file")}
+    if res["status"] == "ok":
+        row.update(res["summary"])
+        row["eps_hat"] = eps
+        row["refinements"] = level
+    return row
+
+
 def refinement_study(runner, cfg):
     rows = []
     for form, refs_exact, refs_zeroed in (
@@ -262,21 +285,8 @@ def refinement_study(runner, cfg):
                         sets["Solver/Newton/Max iterations"] = cfg["zeroed_max_its"]
                     res = runner.run(f"study_{form}_{jac}_eps{eps}_ref{n}", sets,
                                      timeout=cfg["study_timeout"])
-                    row = {"study": "refinement", "tag": res["tag"], "status": res["status"],
-                           "message": res["message"], "formulation": form, "rheology": "mu_I",
-                           "jacobian": jac, "eps_hat": eps, "refinements": n,
-                           "max_iterations": sets.get("Solver/Newton/Max iterations", 30),
-                           "elapsed_s": f"{res['elapsed_s']:.3f}",
-                           "newton_done": res.get("hist_iterations", ""),
-                           "failed_stage": "" if res["status"] == "ok" else res.get("hist_last_stage", ""),
-                           "last_residual": res.get("hist_last_residual", ""),
-                           "stage_iterations": res.get("hist_stage_iterations", ""),
-                           "T_reg": res.get("T_reg", ""), "T_unreg": res.get("T_unreg", ""),
-                           "_profile": res.get("profile_file")}
-                    if res["status"] == "ok":
-                        row.update(res["summary"])
-                        row["eps_hat"] = eps
-                    rows.append(row)
+                    rows.append(study_row("refinement", res, form, jac, eps, n,
+                                          sets.get("Solver/Newton/Max iterations", 30)))
     # The scene's declared defaults (64 radial cells, one high; factor 10 per
     # stage) with 0..N Kelly cycles: the adaptive lines of the plot.
     for eps in cfg["eps"]:
@@ -286,21 +296,7 @@ def refinement_study(runner, cfg):
                     "Solver/Adaptive cycles": k}
             res = runner.run(f"study_axisymmetric_adaptive_eps{eps}_cycles{k}", sets,
                              timeout=cfg["study_timeout"])
-            row = {"study": "adaptive", "tag": res["tag"], "status": res["status"],
-                   "message": res["message"], "formulation": "axisymmetric", "rheology": "mu_I",
-                   "jacobian": "exact", "eps_hat": eps, "refinements": k, "max_iterations": 30,
-                   "elapsed_s": f"{res['elapsed_s']:.3f}",
-                   "newton_done": res.get("hist_iterations", ""),
-                   "failed_stage": "" if res["status"] == "ok" else res.get("hist_last_stage", ""),
-                   "last_residual": res.get("hist_last_residual", ""),
-                   "stage_iterations": res.get("hist_stage_iterations", ""),
-                   "T_reg": res.get("T_reg", ""), "T_unreg": res.get("T_unreg", ""),
-                   "_profile": res.get("profile_file")}
-            if res["status"] == "ok":
-                row.update(res["summary"])
-                row["eps_hat"] = eps
-                row["refinements"] = k
-            rows.append(row)
+            rows.append(study_row("adaptive", res, "axisymmetric", "exact", eps, k, 30))
     # observed orders between successive refinements (h halves per refinement)
     for r in rows:
         for c in ERR_COLS:

@@ -20,16 +20,15 @@ Run: /usr/bin/python3 benchmarks/split_bottom/robustness_sweep.py [--quick]
 """
 import argparse, csv, os, shutil, subprocess, sys, tempfile, time
 
+import numpy as np
+
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(HERE))
+sys.path.insert(0, os.path.dirname(HERE))
+from granflow_outputs import read_csv  # noqa: E402  (granflow's CSVs, by column)
 MODELS = ["mu_I", "mu_e", "mu_f", "nonlocal"]
 HEIGHTS = [0.01, 0.02, 0.03, 0.04, 0.06, 0.08]
 OMEGAS = [0.001, 0.01, 0.1]
-
-
-def read_csv(path):
-    with open(path, newline="") as f:
-        return list(csv.DictReader(f))
 
 
 def run_case(binary, scene, out, model, height, omega, timeout):
@@ -56,26 +55,28 @@ def run_case(binary, scene, out, model, height, omega, timeout):
     hist = os.path.join(d, "newton_history.csv")
     if os.path.exists(hist):
         h = read_csv(hist)
-        steps = [r for r in h if int(r["linear_iterations"]) > 0]
-        per_stage = {}
-        for r in steps:
-            per_stage[r["stage"]] = per_stage.get(r["stage"], 0) + 1
-        row["newton_total"] = len(steps)
-        row["newton_max_per_stage"] = max(per_stage.values()) if per_stage else 0
-        if steps:
-            outer = [int(r["linear_iterations"]) for r in steps]
-            row["outer_max"] = max(outer)
-            row["outer_mean"] = round(sum(outer) / len(outer), 1)
+        # A row per Newton iteration; the linear solve of a step is logged on
+        # the row of the iterate it started from (the last row of a stage has 0).
+        outer = np.asarray(h["linear_iterations"], dtype=float)
+        step = outer > 0
+        stages = np.asarray(h["stage"], dtype=float)[step]
+        row["newton_total"] = int(step.sum())
+        row["newton_max_per_stage"] = (int(np.unique(stages, return_counts=True)[1].max())
+                                       if stages.size else 0)
+        if step.any():
+            row["outer_max"] = int(outer[step].max())
+            row["outer_mean"] = round(float(outer[step].mean()), 1)
     conv = os.path.join(d, "mesh_convergence.csv")
     if os.path.exists(conv):
-        c = read_csv(conv)
-        if c:
-            row["n_dofs"] = c[-1]["n_dofs"]
+        n_dofs = read_csv(conv)["n_dofs"]
+        if len(n_dofs):
+            row["n_dofs"] = int(n_dofs[-1])
     fits = os.path.join(d, "band_fits.csv")
     if os.path.exists(fits):
-        top = [r for r in read_csv(fits) if abs(float(r["z_over_H"]) - 1.) < 1e-9]
-        if top:
-            row["surface_status"] = top[-1].get("status", "")
+        f = read_csv(fits)
+        top = [k for k, z in enumerate(f["z_over_H"]) if abs(float(z) - 1.) < 1e-9]
+        if top and "status" in f:
+            row["surface_status"] = f["status"][top[-1]]
     return row
 
 
@@ -117,7 +118,8 @@ def main():
                         wr.writeheader()
                         wr.writerows(rows)
         shutil.rmtree(tmp, ignore_errors=True)
-    rows = read_csv(table)
+    with open(table, newline="") as f:
+        rows = list(csv.DictReader(f))
     ok = sum(r["status"] == "ok" for r in rows)
     fast = sum(r["status"] == "ok" and float(r["wall_s"]) <= 60. for r in rows)
     with open(os.path.join(a.out, "sweep.md"), "w") as f:
