@@ -390,7 +390,7 @@ namespace granflow
             << std::setprecision(10)
             << (f == Formulation::axisymmetric ? "axisymmetric" : "planar") << ','
             << rheology->name() << ','
-            << (settings.jacobian == JacobianMode::exact ? "exact" : "zeroed") << ','
+            << jacobian_name(settings.jacobian) << ','
             << settings.eps_hat << ',' << settings.global_refinements << ',' << solver.n_cells()
             << ',' << solver.n_dofs() << ',' << h_min << ','
             << Utilities::MPI::n_mpi_processes(comm) << ',' << solver.stages().size() << ','

@@ -85,9 +85,13 @@ namespace granflow
                       "a driving ramp below 1) stops when its |R| has fallen by this factor "
                       "(or below Tolerance); the last stage and the adaptive cycles converge "
                       "to Tolerance [-]");
-    prm.declare_entry("Jacobian", d.jacobian == JacobianMode::exact ? "exact" : "zeroed", Selection("exact|zeroed"),
+    prm.declare_entry("Jacobian", jacobian_name(d.jacobian), Selection("stress|exact|zeroed"),
                       "exact: consistent Jacobian with d eta/d|gdot| and "
-                      "d eta/dp, SPD-safeguarded. zeroed: both derivatives "
+                      "d eta/dp, SPD-safeguarded. stress: the same terms with the stress "
+                      "direction D/|gdot|_reg as a dual variable updated by its own Newton "
+                      "step (velocity-stress Newton, Rudi, Shih & Stadler 2020): same "
+                      "solution, far fewer line-search cuts where the flow nearly stops; "
+                      "the nonlocal model uses exact. zeroed: both derivatives "
                       "dropped, as in the dissertation's solver.");
     prm.declare_entry("SPD safety factor", text(d.spd_safety), Double(0., 1.),
                       "Jacobian = exact: where a law makes the rank-one d eta/d|gdot| term "
@@ -161,7 +165,10 @@ namespace granflow
     s.max_newton_iterations = prm.get_integer("Max iterations");
     s.newton_tolerance      = prm.get_double("Tolerance");
     s.stage_tolerance       = prm.get_double("Stage tolerance");
-    s.jacobian   = prm.get("Jacobian") == "exact" ? JacobianMode::exact : JacobianMode::zeroed;
+    const std::string jacobian = prm.get("Jacobian");
+    s.jacobian   = jacobian == "stress" ? JacobianMode::stress :
+                   jacobian == "exact"  ? JacobianMode::exact :
+                                          JacobianMode::zeroed;
     s.spd_safety = prm.get_double("SPD safety factor");
     s.line_search    = prm.get_bool("Line search");
     s.max_backtracks = prm.get_integer("Max backtracks");

@@ -16,6 +16,14 @@ namespace granflow
   /// How the viscosity derivatives enter the Newton Jacobian.
   enum class JacobianMode
   {
+    /// Newton on the velocity-stress form (Rudi, Shih & Stadler 2020): the
+    /// direction of the stress D/|gdot|_reg in the derivative terms is a
+    /// dual variable at every quadrature point, updated by its own Newton
+    /// step and kept in the unit ball, instead of the current iterate's.
+    /// Same residual and same solution as exact; the linearisation stays
+    /// valid far further where the flow nearly stops (local laws only: the
+    /// nonlocal model, whose viscosity is p / g, uses exact).
+    stress,
     exact,  ///< d eta/d|gdot| and d eta/dp, SPD-safeguarded (see flow_solver.cc)
     zeroed  ///< both dropped, as in the dissertation's solver (Picard-like)
   };
@@ -27,13 +35,19 @@ namespace granflow
     automatic  ///< direct below Direct solver max dofs, else iterative
   };
 
+  /// "stress", "exact" or "zeroed": the prm and CSV name.
+  inline const char *jacobian_name(JacobianMode m)
+  {
+    return m == JacobianMode::stress ? "stress" : m == JacobianMode::exact ? "exact" : "zeroed";
+  }
+
   struct FlowSettings
   {
     // Newton
     unsigned int max_newton_iterations = 30;
     double       newton_tolerance      = 1e-10; // relative to the stage-0 residual
     double       stage_tolerance       = 1e-4;  // reduction of an intermediate stage
-    JacobianMode jacobian              = JacobianMode::exact;
+    JacobianMode jacobian              = JacobianMode::stress;
     double       spd_safety            = 0.9;
     bool         line_search           = true;
     unsigned int max_backtracks        = 12;

@@ -147,7 +147,10 @@ namespace granflow
     void apply_boundary_values();
     /// Newton at the stage's eps and driving; throws NewtonFailure after
     /// max_iterations (default: Solver/Newton/Max iterations).
-    void solve_stage(StageRecord &stage, unsigned int max_iterations = 0);
+    /// crawl_check > 0: also fails when |R| has not halved after that many
+    /// iterations (a start outside Newton's basin, seen early).
+    void solve_stage(StageRecord &stage, unsigned int max_iterations = 0,
+                     unsigned int crawl_check = 0);
     void refine_mesh();
     void run(const std::function<bool(unsigned int)> &mesh_converged);
     /// The eps_hat descent of the continuation, with step-size control.
@@ -166,6 +169,30 @@ namespace granflow
     unsigned int solve_linear(double tolerance);
     /// CG iterations of the inner velocity solves of the last solve_linear.
     unsigned int velocity_cg_iterations = 0;
+
+    // Velocity-stress Newton (Solver/Newton/Jacobian = stress). The dual
+    // variable is the stress direction Shat ~ D / |gdot|_reg at every
+    // quadrature point of the owned cells (index active_cell_index * n_q +
+    // q). The derivative terms take their direction from Shat instead of
+    // the iterate's D / |gdot|_reg: where the flow nearly stops, the
+    // iterate's direction swings from step to step and the primal
+    // linearisation holds only for tiny steps (Rudi, Shih & Stadler 2020).
+    // Shat is set from the iterate (D / |gdot|_reg: a primal first step) by
+    // the first Jacobian on a new mesh, after a Stokes start and after
+    // Picard steps; otherwise it is carried from stage to stage, and a
+    // failed stage restores it with the converged state.
+    std::vector<Tensor3> dual;
+    bool                 dual_set = false;
+    bool uses_dual() const
+    {
+      return settings.jacobian == JacobianMode::stress && !nonlocal && !stokes_start &&
+             picard_steps_left == 0;
+    }
+    /// Shat += alpha dShat, the Newton step of Shat |gdot|_reg = D at the
+    /// iterate `state` along the velocity step `step`, then Shat scaled back
+    /// into the unit ball 2 Shat:Shat <= 1 (where D / |gdot|_reg lies).
+    void update_dual(const TrilinosWrappers::MPI::Vector &state,
+                     const TrilinosWrappers::MPI::Vector &step, double alpha);
 
     PointFields fields(const Point<dim> &x, const Vector<double> &value,
                        const std::vector<Tensor<1, dim>> &gradient) const;
@@ -309,6 +336,7 @@ namespace granflow
   {
     const unsigned int n_vel = kinematics.n_velocity;
     recovered = false;
+    dual_set  = false; // a new mesh: the first Jacobian sets Shat afresh
     hint      = typename Triangulation<dim>::active_cell_iterator();
     dof.distribute_dofs(fe);
     const unsigned int nc = n_components;
@@ -450,9 +478,15 @@ namespace granflow
       }
     std::vector<Vector3> v(dpc), Lv_u(dpc);
     std::vector<Tensor3> Li(dpc), Di(dpc);
-    std::vector<double>  div(dpc), psi(dpc), DDi(dpc);
+    std::vector<double>  div(dpc), psi(dpc), DDi(dpc), SDi(dpc);
     std::vector<Tensor<1, dim>> grad_psi(dpc);
-    const bool exact_jacobian = settings.jacobian == JacobianMode::exact && picard_steps_left == 0;
+    const bool exact_jacobian = settings.jacobian != JacobianMode::zeroed && picard_steps_left == 0;
+    // Velocity-stress Newton: the Jacobian reads Shat; the first Jacobian
+    // of a stage sets it from this iterate.
+    const bool dual_jacobian = want_J && uses_dual();
+    const bool set_dual      = dual_jacobian && !dual_set;
+    if (set_dual)
+      dual.assign(tria.n_active_cells() * quadrature.size(), Tensor3());
 
     const bool   prescribed_p = scene.has_prescribed_pressure();
     const double rho          = stokes_start ? 0. : scene.density();
@@ -481,7 +515,7 @@ namespace granflow
             const double  divu = trace(L);
             const double  p_h  = values[q][n_vel];
 
-            double eta = eta_start, deta_ds = 0., deta_dp = 0., deta_dg = 0.;
+            double eta = eta_start, deta_ds = 0., deta_dp = 0., deta_dg = 0., gdot = 0.;
             // Fluidity equation at this point: residual coefficient f and
             // its Jacobian coefficients (zero unless nonlocal).
             double         g_h = 0., f_g = 0., f_u = 0., f_p = 0., f_res = 0.;
@@ -517,6 +551,7 @@ namespace granflow
                 eta     = rv.eta;
                 deta_ds = rv.deta_ds;
                 deta_dp = prescribed_p ? 0. : rv.deta_dp;
+                gdot    = rv.gdot;
               }
 
             // Newton coefficients of the viscosity derivatives. The
@@ -526,18 +561,34 @@ namespace granflow
             // block is positive semi-definite; test_rheology checks it).
             // Where a law makes ratio > 1 the rank-one part is scaled to
             // safety/ratio so the block stays SPD (Fraters et al. 2019).
+            //
+            // Velocity-stress Newton: with Shat in place of D / |gdot|_reg
+            // the terms are 4 gdot deta_ds (Shat (x) D + D (x) Shat) (made
+            // symmetric, as Rudi et al. do) and 2 deta_dp gdot Shat dp. The
+            // symmetric pair has the smallest eigenvalue 2 eta (1 - ratio),
+            // ratio = -4 gdot deta_ds (|D| |Shat| + D:Shat) / (2 eta) in
+            // Frobenius norms; the same safeguard applies. With Shat =
+            // D / gdot both reduce to the primal terms.
             double c_s = 0., c_p = 0., c_g = 0.;
+            Tensor3 dir = D; // the direction of the derivative terms
             if (exact_jacobian && !stokes_start)
               {
                 c_s = 8. * deta_ds;
-                if (deta_ds < 0. && s > 0.)
-                  {
-                    const double ratio = -2. * deta_ds * s / eta;
-                    if (ratio > 1.)
-                      c_s *= settings.spd_safety / ratio;
-                  }
                 c_p = 2. * deta_dp;
                 c_g = 2. * deta_dg;
+                double ratio = deta_ds < 0. && s > 0. ? -2. * deta_ds * s / eta : 0.;
+                if (dual_jacobian && gdot > 0.)
+                  {
+                    Tensor3 &shat = dual[cell->active_cell_index() * nq + q];
+                    if (set_dual)
+                      shat = D / gdot;
+                    dir = gdot * shat;
+                    const double dd = std::sqrt(scalar_product(D, D)),
+                                 ds = std::sqrt(scalar_product(dir, dir));
+                    ratio = deta_ds < 0. ? -c_s * (dd * ds + scalar_product(D, dir)) / (4. * eta) : 0.;
+                  }
+                if (ratio > 1.)
+                  c_s *= settings.spd_safety / ratio;
               }
 
             const auto   f  = scene.body_force(x);
@@ -560,6 +611,7 @@ namespace granflow
                 Di[i]  = sym(Li[i]);
                 div[i] = trace(Li[i]);
                 DDi[i] = scalar_product(D, Di[i]);
+                SDi[i] = scalar_product(dir, Di[i]);
                 Lv_u[i] = Li[i] * u + L * v[i];
               }
 
@@ -588,14 +640,15 @@ namespace granflow
                           {
                             // The preconditioner's velocity block drops the
                             // advection: SPD, for AMG and the inner CG.
-                            const double a_sym = w * (2. * eta * scalar_product(Di[j], Di[i]) +
-                                                      c_s * DDi[j] * DDi[i]);
+                            const double a_sym =
+                              w * (2. * eta * scalar_product(Di[j], Di[i]) +
+                                   0.5 * c_s * (SDi[j] * DDi[i] + DDi[j] * SDi[i]));
                             a = a_sym + w * rho * (Lv_u[j] * v[i]);
                             if (want_P)
                               cell_P(i, j) += a_sym;
                           }
                         else if (kj == 1)
-                          a = w * psi[j] * (c_p * DDi[i] - div[i]);
+                          a = w * psi[j] * (c_p * SDi[i] - div[i]);
                         else
                           a = w * c_g * psi[j] * DDi[i];
                       }
@@ -642,6 +695,65 @@ namespace granflow
       jacobian.compress(VectorOperation::add);
     if (want_P)
       preconditioner_matrix.compress(VectorOperation::add);
+    if (set_dual)
+      dual_set = true;
+  }
+
+  template <int dim>
+  void FlowSolver<dim>::Impl::update_dual(const TrilinosWrappers::MPI::Vector &state,
+                                          const TrilinosWrappers::MPI::Vector &step,
+                                          double                               alpha)
+  {
+    if (!uses_dual())
+      {
+        dual_set = false; // a Picard step: the next Jacobian sets Shat afresh
+        return;
+      }
+    if (!dual_set)
+      return;
+    // Newton step of Shat gdot = D at the old iterate: gdot dShat =
+    // dD - Shat (d gdot) + (D - gdot Shat), d gdot = 2 D:dD / gdot.
+    TrilinosWrappers::MPI::Vector step_ghosted(owned, relevant, comm);
+    step_ghosted = step;
+    ghosted      = state;
+    const QGauss<dim> quadrature(fe.degree + 1);
+    FEValues<dim>     fev(mapping, fe, quadrature,
+                      update_values | update_gradients | update_quadrature_points);
+    const unsigned int nq = quadrature.size();
+    std::vector<Vector<double>>              values(nq, Vector<double>(n_components)),
+                                             step_values(nq, Vector<double>(n_components));
+    std::vector<std::vector<Tensor<1, dim>>> grads(nq, std::vector<Tensor<1, dim>>(n_components)),
+      step_grads(nq, std::vector<Tensor<1, dim>>(n_components));
+    for (const auto &cell : dof.active_cell_iterators())
+      {
+        if (!cell->is_locally_owned())
+          continue;
+        fev.reinit(cell);
+        fev.get_function_values(ghosted, values);
+        fev.get_function_gradients(ghosted, grads);
+        fev.get_function_values(step_ghosted, step_values);
+        fev.get_function_gradients(step_ghosted, step_grads);
+        for (unsigned int q = 0; q < nq; ++q)
+          {
+            const Point<dim> &x = fev.quadrature_point(q);
+            Vector3           u, du;
+            Tensor3           L, dL;
+            kinematics.velocity_and_gradient(values[q], grads[q], x, u, L);
+            kinematics.velocity_and_gradient(step_values[q], step_grads[q], x, du, dL);
+            const Tensor3 D = sym(L), dD = sym(dL);
+            const double  gdot = std::max(std::sqrt(2. * scalar_product(D, D) +
+                                                    regularisation.eps * regularisation.eps),
+                                          regularisation.gdot_floor);
+            Tensor3      &shat  = dual[cell->active_cell_index() * nq + q];
+            const double  dgdot = 2. * scalar_product(D, dD) / gdot;
+            const Tensor3 dshat = (dD - dgdot * shat + (D - gdot * shat)) / gdot;
+            shat += alpha * dshat;
+            const double norm = std::sqrt(2. * scalar_product(shat, shat));
+            if (norm > 1.)
+              shat /= norm;
+          }
+      }
+    ghosted = solution;
   }
 
   template <int dim>
@@ -880,7 +992,8 @@ namespace granflow
   }
 
   template <int dim>
-  void FlowSolver<dim>::Impl::solve_stage(StageRecord &stage, unsigned int max_iterations)
+  void FlowSolver<dim>::Impl::solve_stage(StageRecord &stage, unsigned int max_iterations,
+                                          unsigned int crawl_check)
   {
     if (max_iterations == 0)
       max_iterations = settings.max_newton_iterations;
@@ -888,6 +1001,11 @@ namespace granflow
     regularisation.eps = stage.eps_hat * scene.reference_shear_rate();
     const unsigned int preconditioner = use_iterative() ? assemble_preconditioner : 0;
     picard_steps_left                 = 0; // every stage starts with Newton
+    // Shat is not reset here: Shat of the state converged at the larger
+    // eps_hat is the start with which every stage of mu(I) on the
+    // split-bottom cell converges in 7-8 full or half steps (set afresh
+    // from the iterate at each stage start, it needed line-search steps of
+    // 1/32 to 1/128 and 10-20 iterations).
 
     assemble(assemble_residual | assemble_jacobian | preconditioner, solution);
     double res = residual.l2_norm();
@@ -922,6 +1040,14 @@ namespace granflow
           {
             stage.converged = true;
             break;
+          }
+        if (crawl_check > 0 && it == crawl_check && res > 0.5 * stage_start_residual)
+          {
+            std::ostringstream msg;
+            msg << "Newton crawls in stage " << stage.name << " (eps_hat = " << stage.eps_hat
+                << "): |R| = " << res << " after " << it << " iterations, from "
+                << stage_start_residual << ".";
+            throw NewtonFailure(msg.str());
           }
         if (it == max_iterations)
           {
@@ -981,7 +1107,7 @@ namespace granflow
           }
         const bool no_decrease = settings.line_search && !(trial_res <= (1. - 1e-4 * alpha) * res);
         if (no_decrease && picard_steps_left == 0 && picard_rounds < max_picard_rounds &&
-            settings.jacobian == JacobianMode::exact)
+            settings.jacobian != JacobianMode::zeroed)
           {
             // Newton has left its basin: a few defect-correction (Picard)
             // steps, whose Jacobian drops the viscosity's derivatives, bring
@@ -1008,6 +1134,7 @@ namespace granflow
           }
         else
           stalled = 0;
+        update_dual(solution, update, alpha);
         solution = trial;
         if (picard_steps_left > 0 && !no_decrease)
           --picard_steps_left;
@@ -1055,6 +1182,8 @@ namespace granflow
       {
         const double eps_next = std::max(settings.eps_hat, eps_done / factor);
         const TrilinosWrappers::MPI::Vector converged_state(solution);
+        const std::vector<Tensor3>          converged_dual(dual);
+        const bool                          converged_dual_set = dual_set;
         const double                        converged_smoothing = smoothing;
         ++current_stage;
         std::ostringstream name;
@@ -1068,6 +1197,8 @@ namespace granflow
         catch (const NewtonFailure &failure)
           {
             solution  = converged_state;
+            dual      = converged_dual;
+            dual_set  = converged_dual_set;
             smoothing = converged_smoothing;
             const double smaller = std::sqrt(factor);
             if (smaller < settings.eps_hat_factor_min)
@@ -1133,6 +1264,7 @@ namespace granflow
             smoothing       = smoothing_at(eps_first);
             make_constraints(current_driving);
             solution = 0.;
+            dual_set = false;
             apply_boundary_values();
             if (nonlocal)
               {
@@ -1216,20 +1348,24 @@ namespace granflow
         // for a target of 1e-4 with the continuity rows scaled, and from the
         // state converged at eps_hat = 1e-2 on the old mesh carried along:
         // on the refined split-bottom mesh mu(I), ill-posed at the free
-        // surface's large I, needs sqrt(10) steps already below 1e-1.)
+        // surface's large I, needs sqrt(10) steps already below 1e-1. With
+        // the velocity-stress Newton, eps_hat 1e-2 -> 1e-4 from the
+        // interpolated field converges but costs as much as the whole
+        // continuation from a Stokes start, whose early stages are cheap.)
         const std::string prefix = "adaptive cycle " + std::to_string(cycle);
         ++current_stage;
         stages.push_back({prefix, settings.eps_hat, 1.});
         try
           {
             // A start inside the basin converges in a handful of
-            // iterations (mu_e: 3-6); give up early on a crawling one.
-            solve_stage(stages.back(), std::min(12u, settings.max_newton_iterations));
+            // iterations (mu_e: 3-6); give up early on a crawling one:
+            // after 12 iterations, or after 4 that have not halved |R|.
+            solve_stage(stages.back(), std::min(12u, settings.max_newton_iterations), 4);
           }
         catch (const NewtonFailure &failure)
           {
-            pcout << "Adaptive cycle " << cycle << ": " << failure.what()
-                  << "\n  -> the continuation again, from a Stokes start on the new mesh"
+            pcout << "Adaptive cycle " << cycle << ": " << failure.what() << "\n"
+                  << "  -> the continuation again, from a Stokes start on the new mesh"
                   << std::endl;
             continuation(prefix + ", ");
           }

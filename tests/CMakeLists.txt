@@ -63,6 +63,16 @@ add_test(NAME split_bottom_nonlocal_first_stage_retry
 set_tests_properties(split_bottom_nonlocal_first_stage_retry PROPERTIES TIMEOUT 300
   PASS_REGULAR_EXPRESSION "PASS")
 
+# The velocity-stress Newton on the split-bottom cell with mu(I), first mesh:
+# the same field as the primal Jacobian, each eps_hat stage in at most 12
+# Newton iterations, at least 1.3x fewer iterations in all (~45 s).
+add_test(NAME split_bottom_mu_i_stress_newton
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/stress_newton_mu_i.py
+    $<TARGET_FILE:granflow> ${PROJECT_SOURCE_DIR}/scenes/split_bottom.prm
+    ${CMAKE_CURRENT_BINARY_DIR}/test_output/mu_i_stress_newton)
+set_tests_properties(split_bottom_mu_i_stress_newton PROPERTIES TIMEOUT 300
+  PASS_REGULAR_EXPRESSION "PASS")
+
 # A deep cell (H/R_s = 0.94, mu_e): the band closes below the surface (the
 # dome regime), and the printout and band_fits.csv say so (status column,
 # no R_c or W) instead of giving a centre outside the cell (~10 s).
