@@ -30,8 +30,8 @@ ROOT = os.path.dirname(os.path.dirname(HERE))
 sys.path.insert(0, os.path.dirname(HERE))
 from granflow_outputs import read_csv  # noqa: E402
 
-DEFAULT_CASES = ("mu_e:1:12:48:3;mu_e:1:18:72:6;mu_e:2:18:72:6;mu_e:2:24:96:14;"
-                 "nonlocal:1:12:48:3;nonlocal:2:18:72:6")
+DEFAULT_CASES = ("mu_e:1:12:48:3;mu_e:1:18:72:6;mu_e:2:18:72:6;mu_e:2:24:96:16;"
+                 "nonlocal:1:12:48:3")
 FIELDS = ["model", "ranks", "radial", "azimuthal", "axial", "cells", "dofs", "status",
           "newton_total", "outer_max", "outer_mean", "cg_mean", "wall_s", "s_per_newton",
           "us_per_newton_dof_rank", "peak_rss_mb"]
@@ -119,7 +119,7 @@ def report(out, rows):
                        ls=":", mfc="none", label=lab + " (mean)")
             ax[1].plot(x, [float(r["us_per_newton_dof_rank"]) for r in sel], marker=marker,
                        color=colour, label=lab)
-    ax[0].set(xscale="log", xlabel="DoFs", ylabel="FGMRES iterations per Newton step",
+    ax[0].set(xscale="log", yscale="log", xlabel="DoFs", ylabel="FGMRES iterations per Newton step",
               title="3D ring: outer iterations against mesh size")
     ax[1].set(xscale="log", xlabel="DoFs", ylabel="us per Newton step per DoF per rank",
               title="3D ring: cost of a Newton step")
