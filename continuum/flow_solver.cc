@@ -525,9 +525,8 @@ namespace granflow
                 g_h    = values[q][g_component];
                 grad_g = grads[q][g_component];
                 const double p_rheo = prescribed_p ? scene.prescribed_pressure(x) : p_h;
-                const double G_raw  = std::sqrt(std::max(s, 0.) + regularisation.eps * regularisation.eps);
-                const bool   floored = !(G_raw > regularisation.gdot_floor);
-                const double G       = floored ? regularisation.gdot_floor : G_raw;
+                const double G       = regularised_gdot(regularisation, s);
+                const bool   floored = !(G > regularisation.gdot_floor);
                 const double P       = std::max(p_rheo, 0.) + regularisation.p_floor;
                 const double dG_ds   = floored ? 0. : 0.5 / G;
                 const double dP_dp   = (!prescribed_p && p_rheo > 0.) ? 1. : 0.;
@@ -741,9 +740,7 @@ namespace granflow
             kinematics.velocity_and_gradient(values[q], grads[q], x, u, L);
             kinematics.velocity_and_gradient(step_values[q], step_grads[q], x, du, dL);
             const Tensor3 D = sym(L), dD = sym(dL);
-            const double  gdot = std::max(std::sqrt(2. * scalar_product(D, D) +
-                                                    regularisation.eps * regularisation.eps),
-                                          regularisation.gdot_floor);
+            const double  gdot  = regularised_gdot(regularisation, 2. * scalar_product(D, D));
             Tensor3      &shat  = dual[cell->active_cell_index() * nq + q];
             const double  dgdot = 2. * scalar_product(D, dD) / gdot;
             const Tensor3 dshat = (dD - dgdot * shat + (D - gdot * shat)) / gdot;
@@ -786,9 +783,7 @@ namespace granflow
               Tensor3            L;
               kinematics.velocity_and_gradient(values[q], grads[q], fev.quadrature_point(q), u, L);
               const Tensor3 D = sym(L);
-              const double  G = std::max(std::sqrt(2. * scalar_product(D, D) +
-                                                   regularisation.eps * regularisation.eps),
-                                        regularisation.gdot_floor);
+              const double  G = regularised_gdot(regularisation, 2. * scalar_product(D, D));
               const double  p_rheo = scene.has_prescribed_pressure() ?
                                        scene.prescribed_pressure(fev.quadrature_point(q)) :
                                        values[q][kinematics.n_velocity];

@@ -188,15 +188,19 @@ namespace granflow
     return q;
   }
 
+  double regularised_gdot(const Regularisation &reg, double two_D_D)
+  {
+    const double g = std::sqrt(std::max(two_D_D, 0.) + reg.eps * reg.eps);
+    return g > reg.gdot_floor ? g : reg.gdot_floor;
+  }
+
   RegularisedViscosity regularised_viscosity(const Rheology &rheology,
                                              const Regularisation &reg,
                                              double two_D_D, double p)
   {
     RegularisedViscosity r;
-    const double         g2      = std::max(two_D_D, 0.) + reg.eps * reg.eps;
-    const double         g       = std::sqrt(g2);
-    const bool           floored = !(g > reg.gdot_floor);
-    r.gdot                       = floored ? reg.gdot_floor : g;
+    r.gdot                       = regularised_gdot(reg, two_D_D);
+    const bool           floored = !(r.gdot > reg.gdot_floor);
     r.p                          = std::max(p, 0.) + reg.p_floor;
     const Viscosity v            = rheology.viscosity(r.gdot, r.p);
     r.eta                        = v.eta;

@@ -199,6 +199,11 @@ namespace granflow
     double p_floor    = 1e-8;   // [Pa], Eq. 6.30's p_eps
   };
 
+  /// |gdot|_reg of the raw strain-rate invariant s = 2 D:D: the one formula
+  /// that the viscosity, the nonlocal fluidity and the velocity-stress dual
+  /// of the flow solver share (it is floored where !(value > gdot_floor)).
+  double regularised_gdot(const Regularisation &reg, double two_D_D);
+
   /// eta as a function of the raw strain-rate invariant s = 2 D:D and the
   /// raw pressure, with the derivatives the Newton Jacobian needs.
   struct RegularisedViscosity
