@@ -97,6 +97,7 @@ namespace granflow
   {
     Regularisation r;
     r.eps        = eps_hat * reference_rate;
+    r.eps_hat    = eps_hat;
     r.gdot_floor = s.gdot_floor_relative * reference_rate;
     r.p_floor    = s.pressure_floor;
     return r;

@@ -525,12 +525,19 @@ namespace granflow
                 g_h    = values[q][g_component];
                 grad_g = grads[q][g_component];
                 const double p_rheo = prescribed_p ? scene.prescribed_pressure(x) : p_h;
-                const double G       = regularised_gdot(regularisation, s);
+                // An absolute eps inside G, mu = sqrt(|gdot|^2 + eps^2) / g,
+                // would give the creeping zone mu ~ eps / g, a stress ratio
+                // that follows eps and g rather than the flow: as eps fell,
+                // xi^-2 and g_loc there changed by orders of magnitude and
+                // Newton stalled (Omega = 0.001, eps_hat < 1e-3). The
+                // stress ratio itself is regularised instead, with eps_hat.
+                const double G       = floored_gdot(regularisation, s);
                 const bool   floored = !(G > regularisation.gdot_floor);
                 const double P       = std::max(p_rheo, 0.) + regularisation.p_floor;
                 const double dG_ds   = floored ? 0. : 0.5 / G;
                 const double dP_dp   = (!prescribed_p && p_rheo > 0.) ? 1. : 0.;
-                const auto   nl      = nonlocal->evaluate(G, P, g_h, g_min, smoothing);
+                const auto   nl =
+                  nonlocal->evaluate(G, P, g_h, g_min, smoothing, regularisation.eps_hat);
                 f_res = nl.f;
                 // Picard (zeroed) keeps the linear part k g of the source.
                 f_g = exact_jacobian ? nl.df_dg : nl.k;
@@ -993,7 +1000,8 @@ namespace granflow
     if (max_iterations == 0)
       max_iterations = settings.max_newton_iterations;
     Timer stage_timer;
-    regularisation.eps = stage.eps_hat * scene.reference_shear_rate();
+    regularisation.eps     = stage.eps_hat * scene.reference_shear_rate();
+    regularisation.eps_hat = stage.eps_hat;
     const unsigned int preconditioner = use_iterative() ? assemble_preconditioner : 0;
     picard_steps_left                 = 0; // every stage starts with Newton
     // Shat is not reset here: Shat of the state converged at the larger
@@ -1114,7 +1122,20 @@ namespace granflow
           }
         else if (no_decrease)
           {
-            if (++stalled == 3)
+            if (++stalled == 3 && intermediate && res <= 30. * target)
+              {
+                // A stage before the end only gives the next one its start:
+                // |R| at 3e-3 of the stage start is one (the next stage
+                // starts ~1e3 above its own target anyway). The deep nonlocal
+                // cells (H = 0.08 m) stalled there, at 1e-3 of the start.
+                pcout << "  the line search stalled at " << res / stage_start_residual
+                      << " of the stage start, within 30x of the intermediate target: "
+                         "accepted as this stage's end" << std::endl;
+                stage.converged = true;
+                stage.newton_iterations = it;
+                break;
+              }
+            if (stalled == 3)
               {
                 std::ostringstream msg;
                 msg << "Newton stalled in stage " << stage.name << " (eps_hat = " << stage.eps_hat
@@ -1354,8 +1375,11 @@ namespace granflow
           {
             // A start inside the basin converges in a handful of
             // iterations (mu_e: 3-6); give up early on a crawling one:
-            // after 12 iterations, or after 4 that have not halved |R|.
-            solve_stage(stages.back(), std::min(12u, settings.max_newton_iterations), 4);
+            // after 4 iterations that have not halved |R|, or after 25.
+            // (The nonlocal model's refined meshes need up to ~20 full and
+            // damped steps from the interpolated field, 0.3-0.5 s each;
+            // the continuation they would otherwise repeat costs ~40 s.)
+            solve_stage(stages.back(), std::min(25u, settings.max_newton_iterations), 4);
           }
         catch (const NewtonFailure &failure)
           {
@@ -1423,7 +1447,9 @@ namespace granflow
     if (nonlocal)
       {
         // eta = p / g_e: the same values the assembler uses.
-        const auto nl = nonlocal->evaluate(rv.gdot, rv.p, value[g_component], g_min, smoothing);
+        const auto nl = nonlocal->evaluate(floored_gdot(regularisation, s), rv.p,
+                                           value[g_component], g_min, smoothing,
+                                           regularisation.eps_hat);
         pf.eta        = nl.eta;
         pf.g          = value[g_component];
         pf.g_loc      = nl.g_loc;

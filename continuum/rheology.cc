@@ -162,7 +162,7 @@ namespace granflow
 
   NonlocalFluidityRheology::PointValues
   NonlocalFluidityRheology::evaluate(double G, double P, double g, double g_min,
-                                     double delta) const
+                                     double delta, double mu_eps) const
   {
     PointValues  q;
     q.g_e    = std::max(g, 0.) + g_min;
@@ -170,9 +170,13 @@ namespace granflow
     q.eta    = P / q.g_e;
     q.deta_dP = 1. / q.g_e;
     q.deta_dg = -q.eta / q.g_e * q.dge_dg;
-    q.mu      = G / q.g_e;
-    q.dmu_dG  = 1. / q.g_e;
-    q.dmu_dg  = -q.mu / q.g_e * q.dge_dg;
+    // The stress ratio |tau| / p = G / g_e, regularised as a ratio:
+    // mu = sqrt((G / g_e)^2 + mu_eps^2) >= mu_eps.
+    const double m0  = G / q.g_e;
+    q.mu             = std::sqrt(m0 * m0 + mu_eps * mu_eps);
+    const double dm0 = q.mu > 0. ? m0 / q.mu : 1.; // d mu / d m0
+    q.dmu_dG         = dm0 / q.g_e;
+    q.dmu_dg         = -dm0 * m0 / q.g_e * q.dge_dg;
     const Terms t = terms(q.mu, P, delta);
     q.k         = t.k;
     q.dk_dmu    = t.dk_dmu;
@@ -191,6 +195,12 @@ namespace granflow
   double regularised_gdot(const Regularisation &reg, double two_D_D)
   {
     const double g = std::sqrt(std::max(two_D_D, 0.) + reg.eps * reg.eps);
+    return g > reg.gdot_floor ? g : reg.gdot_floor;
+  }
+
+  double floored_gdot(const Regularisation &reg, double two_D_D)
+  {
+    const double g = std::sqrt(std::max(two_D_D, 0.));
     return g > reg.gdot_floor ? g : reg.gdot_floor;
   }
 

@@ -144,7 +144,7 @@ namespace granflow
     {
       double g_e = 0., dge_dg = 0.;       // effective fluidity and d/dg
       double eta = 0., deta_dP = 0., deta_dg = 0.;
-      double mu = 0., dmu_dG = 0., dmu_dg = 0.; // mu = G / g_e
+      double mu = 0., dmu_dG = 0., dmu_dg = 0.; // mu = sqrt((G / g_e)^2 + mu_eps^2)
       double g_loc = 0., dgloc_dmu = 0., dgloc_dP = 0.;
       double k = 0., dk_dmu = 0.;         // k = xi^-2 [1/m^2]
       /// Source of the fluidity equation: f = k (g - g_loc), and its
@@ -165,7 +165,11 @@ namespace granflow
     Friction friction(double I, double p) const override;
     /// delta: the friction smoothing to use (the solver's continuation
     /// value; coefficients().friction_smoothing once converged).
-    PointValues evaluate(double G, double P, double g, double g_min, double delta) const;
+    /// G is the unregularised |gdot|; mu_eps regularises the stress ratio
+    /// itself, mu = sqrt((G / g_e)^2 + mu_eps^2), so that mu stays smooth
+    /// at G = 0 (the flow solver passes eps_hat; see docs/solver.md).
+    PointValues evaluate(double G, double P, double g, double g_min, double delta,
+                         double mu_eps = 0.) const;
     /// xi = A d / sqrt(|mu - mu_s|) (unsmoothed; infinite at mu = mu_s).
     double cooperativity_length(double mu) const;
     /// g_loc(mu, p) of the local limit.
@@ -195,9 +199,14 @@ namespace granflow
   struct Regularisation
   {
     double eps        = 0.;     // absolute [1/s]: eps_hat * reference shear rate
+    double eps_hat    = 0.;     // dimensionless: the nonlocal law's stress-ratio mu_eps
     double gdot_floor = 1e-300; // keeps eps = 0 finite where gdot is exactly 0
     double p_floor    = 1e-8;   // [Pa], Eq. 6.30's p_eps
   };
+
+  /// |gdot| = sqrt(2 D:D), floored at gdot_floor only: the nonlocal law's G
+  /// (it regularises the stress ratio instead, with eps_hat).
+  double floored_gdot(const Regularisation &reg, double two_D_D);
 
   /// |gdot|_reg of the raw strain-rate invariant s = 2 D:D: the one formula
   /// that the viscosity, the nonlocal fluidity and the velocity-stress dual

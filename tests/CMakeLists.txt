@@ -73,6 +73,16 @@ add_test(NAME split_bottom_mu_i_stress_newton
 set_tests_properties(split_bottom_mu_i_stress_newton PROPERTIES TIMEOUT 300
   PASS_REGULAR_EXPRESSION "PASS")
 
+# The nonlocal model's quasi-static rate independence: the nonlocal cell at
+# Omega = 0.01 and 0.001 rad/s (first mesh) converges both times and puts
+# the surface band at the same radius within 5 % (~15 s).
+add_test(NAME split_bottom_nonlocal_rate_independence
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/nonlocal_rate_independence.py
+    $<TARGET_FILE:granflow> ${PROJECT_SOURCE_DIR}/scenes/split_bottom_nonlocal.prm
+    ${CMAKE_CURRENT_BINARY_DIR}/test_output/nonlocal_rate_independence)
+set_tests_properties(split_bottom_nonlocal_rate_independence PROPERTIES TIMEOUT 300
+  PASS_REGULAR_EXPRESSION "PASS")
+
 # A deep cell (H/R_s = 0.94, mu_e): the band closes below the surface (the
 # dome regime), and the printout and band_fits.csv say so (status column,
 # no R_c or W) instead of giving a centre outside the cell (~10 s).

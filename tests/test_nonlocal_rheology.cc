@@ -28,14 +28,16 @@ TEST(NonlocalRheology, PointDerivativesMatchFiniteDifferences)
 {
   const auto   nl = law();
   const double g_min = 1e-8, delta = 1e-3;
-  // Points on both sides of mu_s (mu = G / g ~ 0.2 and ~ 0.6).
+  // Points on both sides of mu_s (mu = G / g ~ 0.2 and ~ 0.6), without and
+  // with the stress-ratio regularisation mu_eps.
+  for (const double mu_eps : {0., 0.05})
   for (const double G : {0.02, 0.06})
     for (const double P : {5., 150.})
       {
         const double g = 0.1;
-        const auto   q = nl.evaluate(G, P, g, g_min, delta);
+        const auto   q = nl.evaluate(G, P, g, g_min, delta, mu_eps);
         const auto   f = [&](double G_, double P_, double g_) {
-          return nl.evaluate(G_, P_, g_, g_min, delta);
+          return nl.evaluate(G_, P_, g_, g_min, delta, mu_eps);
         };
         const double hG = 1e-6 * G, hP = 1e-6 * P, hg = 1e-6 * g;
         EXPECT_NEAR(q.df_dG, (f(G + hG, P, g).f - f(G - hG, P, g).f) / (2 * hG),
@@ -49,6 +51,21 @@ TEST(NonlocalRheology, PointDerivativesMatchFiniteDifferences)
         EXPECT_NEAR(q.deta_dP, (f(G, P + hP, g).eta - f(G, P - hP, g).eta) / (2 * hP),
                     1e-6 * std::abs(q.deta_dP));
       }
+}
+
+TEST(NonlocalRheology, StressRatioRegularisationIsSmoothAtRest)
+{
+  // mu = sqrt((G / g_e)^2 + mu_eps^2): at rest (G = 0) mu = mu_eps and its
+  // G-derivative vanishes; far from rest mu -> G / g_e, whatever eps the
+  // flow solver uses for the viscosity (no absolute eps enters mu).
+  const auto   nl = law();
+  const double g = 0.1, P = 50., mu_eps = 1e-3;
+  const auto   rest = nl.evaluate(0., P, g, 0., 1e-4, mu_eps);
+  EXPECT_DOUBLE_EQ(rest.mu, mu_eps);
+  EXPECT_DOUBLE_EQ(rest.dmu_dG, 0.);
+  EXPECT_TRUE(std::isfinite(rest.df_dG));
+  const auto flowing = nl.evaluate(0.05, P, g, 0., 1e-4, mu_eps);
+  EXPECT_NEAR(flowing.mu, 0.5, 0.5 * 0.5 * (mu_eps / 0.5) * (mu_eps / 0.5));
 }
 
 TEST(NonlocalRheology, HomogeneousShearIsTheLocalLaw)

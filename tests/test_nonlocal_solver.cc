@@ -145,14 +145,25 @@ TEST(NonlocalSolver, JacobianMatchesFiniteDifferencesOnASplitBottomCell)
   // A consistent Jacobian: the mismatch is the O(h^2) truncation error of
   // the central difference (large where |gdot| ~ eps or g ~ g_min, whose
   // curvature scales are tiny), so it falls ~100x per decade of h; a wrong
-  // term would leave an h-independent floor.
+  // term would leave an h-independent floor. The fluidity rows stay
+  // truncation-dominated down to h = 1e-8: in the rigidly turning zones
+  // (D = 0) the stress ratio sqrt(2 D:D / g^2 + eps_hat^2) has the
+  // curvature 1 / (g^2 eps_hat) (measured: 0.18, 1.8e-3, 1.8e-5 at h = 1e-6,
+  // 1e-7, 1e-8); the momentum and continuity rows reach round-off by 1e-7.
   const auto e6 = problem.solver->jacobian_check(1e-6);
   const auto e7 = problem.solver->jacobian_check(1e-7);
+  const auto e8 = problem.solver->jacobian_check(1e-8);
   for (unsigned int b = 0; b < 3; ++b)
     {
-      EXPECT_LT(e7[b], 2e-6) << "block " << b;
-      if (e6[b] > 1e-8)
-        EXPECT_GT(e6[b] / e7[b], 30.) << "block " << b << ": " << e6[b] << ", " << e7[b];
+      if (e7[b] < 2e-6)
+        {
+          if (e6[b] > 1e-8)
+            EXPECT_GT(e6[b] / e7[b], 30.) << "block " << b << ": " << e6[b] << ", " << e7[b];
+          continue;
+        }
+      EXPECT_GT(e6[b] / e7[b], 30.) << "block " << b << ": " << e6[b] << ", " << e7[b];
+      EXPECT_GT(e7[b] / e8[b], 30.) << "block " << b << ": " << e7[b] << ", " << e8[b];
+      EXPECT_LT(e8[b], 1e-4) << "block " << b;
     }
 }
 
