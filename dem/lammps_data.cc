@@ -111,6 +111,11 @@ LammpsData read_lammps_data(std::istream &in, const std::string &name)
 
   std::unordered_map<std::int64_t, std::size_t> index_of;
   bool have_atoms = false;
+  // Each section must list every atom once: a file cut short (a copy that
+  // ended early, a full disk) must not start a run with atoms at rest.
+  long long n_velocities = -1;
+  std::size_t velocities_line = 0;
+  std::vector<char> has_velocity;
   while (!section.empty())
     {
       std::string next;
@@ -125,7 +130,13 @@ LammpsData read_lammps_data(std::istream &in, const std::string &name)
           have_atoms = true;
         }
       else if (keyword == "Velocities")
-        {} // optional: atoms without an entry stay at rest
+        {
+          // Optional; if there, complete (as LAMMPS's read_data requires).
+          if (n_velocities >= 0)
+            fail(name, line_no, "second Velocities section");
+          n_velocities = 0;
+          velocities_line = line_no;
+        }
       else
         fail(name, line_no, "unsupported section '" + keyword + "'");
 
@@ -157,6 +168,21 @@ LammpsData read_lammps_data(std::istream &in, const std::string &name)
                                       " needs positive diameter and density");
               if (!index_of.emplace(a.id, data.atoms.size()).second)
                 fail(name, line_no, "duplicate atom id " + std::to_string(a.id));
+              for (int d = 0; d < 3; ++d)
+                {
+                  // Written positions lie in [lo, hi] (17 digits); a little
+                  // slack for files other programs rounded.
+                  const double slack = 1e-9 * std::max(1.0, data.hi[d] - data.lo[d]);
+                  if (!(a.position[d] >= data.lo[d] - slack && a.position[d] <= data.hi[d] + slack))
+                    {
+                      std::ostringstream m;
+                      m.precision(10);
+                      m << "atom " << a.id << " lies outside the box: " << "xyz"[d] << " = "
+                        << a.position[d] << " not in [" << data.lo[d] << ", " << data.hi[d]
+                        << "] (" << "xyz"[d] << "lo " << "xyz"[d] << "hi of the header)";
+                      fail(name, line_no, m.str());
+                    }
+                }
               data.atoms.push_back(a);
             }
           else
@@ -168,6 +194,10 @@ LammpsData read_lammps_data(std::istream &in, const std::string &name)
               const auto it = index_of.find(id);
               if (it == index_of.end())
                 fail(name, line_no, "velocity for unknown atom id " + std::to_string(id));
+              has_velocity.resize(data.atoms.size(), 0);
+              if (has_velocity[it->second]++)
+                fail(name, line_no, "second velocity of atom id " + std::to_string(id));
+              ++n_velocities;
               data.atoms[it->second].velocity = vel;
               data.atoms[it->second].angular_velocity = om;
             }
@@ -180,6 +210,11 @@ LammpsData read_lammps_data(std::istream &in, const std::string &name)
     fail(name, line_no,
          "header announces " + std::to_string(n_atoms) + " atoms, Atoms section has " +
            std::to_string(data.atoms.size()));
+  if (n_velocities >= 0 && n_velocities != n_atoms)
+    fail(name, line_no,
+         "header announces " + std::to_string(n_atoms) + " atoms, the Velocities section (line " +
+           std::to_string(velocities_line) + ") has " + std::to_string(n_velocities) +
+           (n_velocities < n_atoms ? " (the file is cut short?)" : ""));
   if (data.n_atom_types == 0)
     for (const auto &a : data.atoms)
       data.n_atom_types = std::max(data.n_atom_types, a.type);
@@ -238,6 +273,14 @@ LammpsData lammps_data_from_particles(const ParticleState &p, std::size_t n, con
       a.density = p.mass[i] / (pi / 6.0 * a.diameter * a.diameter * a.diameter);
       a.position = p.position[i];
       domain.wrap(a.position);
+      for (int d = 0; d < 3; ++d)
+        if (!domain.periodic[d])
+          {
+            // Open: the bounds are only informative (domain.h), but a data
+            // file's atoms must lie inside them (read_lammps_data, LAMMPS).
+            data.lo[d] = std::min(data.lo[d], a.position[d]);
+            data.hi[d] = std::max(data.hi[d], a.position[d]);
+          }
       a.velocity = p.velocity[i];
       a.angular_velocity = p.angular_velocity[i];
       data.n_atom_types = std::max(data.n_atom_types, a.type);
