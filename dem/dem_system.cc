@@ -16,16 +16,23 @@ namespace
 {
 constexpr std::uint32_t absent = std::numeric_limits<std::uint32_t>::max();
 
-std::string blow_up_message(std::uint64_t step, std::int64_t id, const std::string &cause)
+std::string blow_up_message(std::uint64_t step, std::int64_t id, const std::string &cause,
+                            double time_step)
 {
   std::ostringstream s;
   s << "granflow::dem: blow-up at step " << step << ", particle id " << id << ": " << cause;
+  if (time_step > 0.0)
+    s << ". The time step dt = " << time_step
+      << " is likely too large for the contacts: lower Particles/Time step (at most t_c/50, "
+         "0 selects it) or lengthen Contact/Contact duration, and check that no particles "
+         "start overlapping";
   return s.str();
 }
 } // namespace
 
-BlowUpError::BlowUpError(std::uint64_t step_, std::int64_t particle_id_, const std::string &cause_)
-  : std::runtime_error(blow_up_message(step_, particle_id_, cause_)), step(step_),
+BlowUpError::BlowUpError(std::uint64_t step_, std::int64_t particle_id_, const std::string &cause_,
+                         double time_step)
+  : std::runtime_error(blow_up_message(step_, particle_id_, cause_, time_step)), step(step_),
     particle_id(particle_id_), cause(cause_)
 {}
 
@@ -326,7 +333,7 @@ ParticleState &DemSystem::modify_particles()
 
 void DemSystem::blow_up(std::uint32_t i, const std::string &cause) const
 {
-  throw BlowUpError(steps_ + 1, p_.id[i], cause);
+  throw BlowUpError(steps_ + 1, p_.id[i], cause, settings_.time_step);
 }
 
 void DemSystem::set_exchange(std::shared_ptr<ParticleExchange> exchange)
@@ -962,6 +969,13 @@ void DemSystem::half_kick(std::size_t n, double hdt)
 
 void DemSystem::step()
 {
+  if (loaded_parallel_ && !exchange_)
+    // Its arrays are one rank's share: stepping them alone would index
+    // particles this rank does not hold (the tethers, the ghosts).
+    throw std::invalid_argument(
+      "granflow::dem: this checkpoint file is one rank's share of a parallel run; restart it "
+      "on as many MPI ranks as wrote it (Particles/Restart from names the common path, "
+      "without .rank<R>)");
   if (needs_setup_)
     setup();
   if (exchange_)

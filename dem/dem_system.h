@@ -36,7 +36,10 @@ class BinaryReader;
 class BlowUpError : public std::runtime_error
 {
 public:
-  BlowUpError(std::uint64_t step, std::int64_t particle_id, const std::string &cause);
+  /// `time_step` > 0: the message names it and says to lower it (a step
+  /// too large for the contacts is the usual cause).
+  BlowUpError(std::uint64_t step, std::int64_t particle_id, const std::string &cause,
+              double time_step = 0.0);
   std::uint64_t step;
   std::int64_t particle_id;
   std::string cause;
@@ -153,6 +156,9 @@ public:
   /// Called by step() when needed; explicit calls are only for inspection.
   void setup();
   bool is_set_up() const { return !needs_setup_; }
+  /// Read from one rank's file of a parallel checkpoint and not yet given
+  /// its exchange (set_exchange): it cannot run alone.
+  bool awaits_parallel_restore() const { return loaded_parallel_; }
   void step();
   void run(std::uint64_t n_steps);
 
