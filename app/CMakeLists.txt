@@ -22,7 +22,7 @@ granflow_setup_plain_target(granflow_version)
 
 add_library(granflow_input STATIC scene_input.cc dpm_chute_scene.cc intruder_scene.cc
   dpm_plate_shear_scene.cc dpm_split_bottom_scene.cc dpm_common_parameters.cc cg_parameters.cc
-  parameter_record.cc
+  parameter_record.cc output_folder.cc
   parameter_aliases.cc)
 target_include_directories(granflow_input PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(granflow_input granflow_continuum granflow_dem_scene granflow_intruder

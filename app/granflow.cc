@@ -8,24 +8,30 @@
 #include "intruder_scene.h"
 #include "dpm_plate_shear_scene.h"
 #include "dpm_split_bottom_scene.h"
+#include "output_folder.h"
 #include "parameter_record.h"
 #include "scene_input.h"
+
+#include "dem/binary_io.h"
+#include "dem/output_check.h"
 #include "version.h"
 
 #include <deal.II/base/exceptions.h>
 #include <deal.II/base/mpi.h>
 #include <deal.II/base/parameter_handler.h>
 
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <sstream>
 
 namespace
 {
   void print_usage()
   {
     std::cout
-      << "usage: granflow SCENE.prm|SCENE.json [--set \"Section/Entry=value\"]...\n"
+      << "usage: granflow SCENE.prm|SCENE.json [--set \"Section/Entry=value\"]... [--overwrite]\n"
          "       granflow --print-parameters SCENE_NAME [--format prm|json]\n"
          "                (all entries with their defaults and documentation; prm, the\n"
          "                default: a parameter file to start a scene from; json: each\n"
@@ -34,7 +40,14 @@ namespace
          "scenes: couette, split_bottom, chute, dpm_chute, dpm_plate_shear, dpm_split_bottom,\n"
          "        chute_intruders, plane_shear_intruders\n"
          "A run writes OUTPUT/parameters.prm (Output/Directory): every entry, paths made\n"
-         "absolute, so `granflow OUTPUT/parameters.prm` repeats it from any folder.\n";
+         "absolute, so `granflow OUTPUT/parameters.prm` repeats it from any folder. It is\n"
+         "written once the scene has checked its inputs: a rejected input leaves it as it was.\n"
+         "A run that ends well writes OUTPUT/run_complete; a folder holding one is refused\n"
+         "(its results would be lost) unless\n"
+         "  --overwrite   replace the finished run's results (or GRANFLOW_OVERWRITE=1 in the\n"
+         "                environment, for scripts that regenerate results on purpose)\n"
+         "or the run continues a checkpoint of that folder (DPM: Particles/Restart from).\n"
+         "A run locks its folder (OUTPUT/.granflow.lock): a second run into it is refused.\n";
   }
 } // namespace
 
@@ -48,6 +61,8 @@ int main(int argc, char **argv)
     {
       std::string              file, print_scene, format;
       std::vector<std::string> overrides;
+      const char *overwrite_env = std::getenv("GRANFLOW_OVERWRITE");
+      bool overwrite = overwrite_env && std::string(overwrite_env) == "1";
       for (int i = 1; i < argc; ++i)
         {
           const std::string a = argv[i];
@@ -64,7 +79,9 @@ int main(int argc, char **argv)
                           << "deal.II " << dealii_version() << std::endl;
               return 0;
             }
-          if (a == "--set" && i + 1 < argc)
+          if (a == "--overwrite")
+            overwrite = true;
+          else if (a == "--set" && i + 1 < argc)
             overrides.push_back(argv[++i]);
           else if (a.rfind("--set=", 0) == 0)
             overrides.push_back(a.substr(6));
@@ -112,14 +129,38 @@ int main(int argc, char **argv)
       prm.enter_subsection("Output");
       const std::string dir = prm.get("Directory");
       prm.leave_subsection();
-      if (root)
+      // The record as read, before a scene's own reading touches anything.
+      std::ostringstream record;
+      write_parameter_record(prm, file, record);
+      // A restart from a checkpoint of its own folder continues that run:
+      // its folder is not refused as finished.
+      bool continues = false;
+      try
         {
-          std::filesystem::create_directories(dir);
-          std::ofstream resolved(dir + "/parameters.prm");
-          write_parameter_record(prm, file, resolved);
-          std::cout << "granflow: scene " << scene << " from " << file << ", output in " << dir
-                    << "/ (resolved parameters in " << dir << "/parameters.prm)" << std::endl;
+          prm.enter_subsection("Particles");
+          const std::string restart = prm.get("Restart from");
+          prm.leave_subsection();
+          const auto base = std::filesystem::path(file).parent_path();
+          continues = !restart.empty() &&
+                      file_is_in_folder(std::filesystem::path(restart).is_absolute() ?
+                                          restart :
+                                          (base / restart).lexically_normal().string(),
+                                        dir);
         }
+      catch (const dealii::ExceptionBase &)
+        {
+          prm.leave_subsection(); // the scene has no restarts
+        }
+      OutputFolder folder(dir, comm, overwrite, continues, record.str());
+      if (root)
+        std::cout << "granflow: scene " << scene << " from " << file << ", output in " << dir
+                  << "/ (resolved parameters in " << dir << "/parameters.prm)" << std::endl;
+      // The DPM scenes call inputs_checked() once their inputs passed their
+      // checks; the others have checked what granflow can check here.
+      const bool scene_checks = scene == "dpm_chute" || scene == "dpm_plate_shear" ||
+                                scene == "dpm_split_bottom";
+      if (!scene_checks)
+        inputs_checked();
       if (scene == "couette")
         run_couette(prm, comm);
       else if (scene == "split_bottom")
@@ -143,6 +184,7 @@ int main(int argc, char **argv)
                              "one rank");
           run_dpm_split_bottom(prm, file);
         }
+      folder.mark_complete();
       return 0;
     }
   catch (const dealii::ExceptionBase &e)

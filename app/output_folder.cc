@@ -1,0 +1,238 @@
+#include "output_folder.h"
+
+#include "scene_input.h"
+
+#include "dem/checkpoint.h"
+#include "dem/output_check.h"
+
+#include <cerrno>
+#include <csignal>
+#include <cstring>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+#include <fcntl.h>
+#include <sys/file.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+namespace granflow
+{
+  namespace fs = std::filesystem;
+
+  namespace
+  {
+    OutputFolder *current_folder = nullptr;
+
+    std::string read_all(const std::string &path)
+    {
+      std::ifstream in(path);
+      std::ostringstream s;
+      s << in.rdbuf();
+      return s.str();
+    }
+
+    /// The pid a lock file names (0 if none).
+    long pid_in(const std::string &text)
+    {
+      std::istringstream s(text);
+      std::string word;
+      long pid = 0;
+      while (s >> word)
+        if (word == "pid" && s >> pid)
+          return pid;
+      return 0;
+    }
+
+    /// Takes the lock of folder `dir`; returns its descriptor, or throws an
+    /// InputError naming the run that holds it. Locked with flock, which the
+    /// kernel releases when its process ends: a lock file left by a killed
+    /// run does not lock.
+    int take_lock(const std::string &dir)
+    {
+      const std::string path = dir + "/" + OutputFolder::lock_name;
+      for (int attempt = 0; attempt < 10; ++attempt)
+        {
+          const int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+          if (fd < 0)
+            throw OutputError("cannot create the lock file " + path + ": " + std::strerror(errno) +
+                              " (is Output/Directory " + dir + " writable?)");
+          const std::string before = read_all(path);
+          if (::flock(fd, LOCK_EX | LOCK_NB) != 0)
+            {
+              ::close(fd);
+              const long pid = pid_in(read_all(path));
+              throw InputError("output folder " + dir + " is in use by another granflow run" +
+                               (pid ? " (process " + std::to_string(pid) + ")" : std::string()) +
+                               ", which holds its lock file " + path +
+                               "; wait for that run to end or set Output/Directory to another "
+                               "folder");
+            }
+          // The file may have been removed by the run that released it just
+          // now: then lock the new one.
+          struct stat held, named;
+          if (::fstat(fd, &held) != 0 || ::stat(path.c_str(), &named) != 0 ||
+              held.st_ino != named.st_ino || held.st_dev != named.st_dev)
+            {
+              ::close(fd);
+              continue;
+            }
+          if (const long pid = pid_in(before); pid > 0)
+            std::cerr << "granflow: taking over the stale lock " << path << " of process " << pid
+                      << (::kill(static_cast<pid_t>(pid), 0) != 0 && errno == ESRCH ?
+                            " (no longer running)" :
+                            " (it holds the lock no more)")
+                      << std::endl;
+          char host[256] = "";
+          ::gethostname(host, sizeof(host) - 1);
+          const std::string text =
+            "granflow pid " + std::to_string(::getpid()) + " host " + host + "\n";
+          if (::ftruncate(fd, 0) != 0 || ::pwrite(fd, text.data(), text.size(), 0) < 0)
+            {
+              ::close(fd);
+              throw OutputError("cannot write the lock file " + path + ": " +
+                                std::strerror(errno));
+            }
+          return fd;
+        }
+      throw InputError("cannot lock output folder " + dir + " (its lock file " + path +
+                       " keeps changing)");
+    }
+
+    std::string now_utc()
+    {
+      const std::time_t t = std::time(nullptr);
+      char buffer[32];
+      std::strftime(buffer, sizeof buffer, "%Y-%m-%d %H:%M:%S UTC", std::gmtime(&t));
+      return buffer;
+    }
+  } // namespace
+
+  void throw_on_all_ranks(const std::string &message, MPI_Comm comm)
+  {
+    int n_ranks = 1;
+    MPI_Comm_size(comm, &n_ranks);
+    std::string m = message;
+    if (n_ranks > 1)
+      {
+        unsigned long n = m.size();
+        MPI_Bcast(&n, 1, MPI_UNSIGNED_LONG, 0, comm);
+        m.resize(n);
+        if (n > 0)
+          MPI_Bcast(m.data(), static_cast<int>(n), MPI_CHAR, 0, comm);
+      }
+    if (!m.empty())
+      throw InputError(m);
+  }
+
+  bool file_is_in_folder(const std::string &file, const std::string &dir)
+  {
+    std::error_code ec;
+    const fs::path a = fs::weakly_canonical(fs::absolute(fs::path(file).parent_path()), ec);
+    const fs::path b = fs::weakly_canonical(fs::absolute(dir), ec);
+    return !ec && a == b;
+  }
+
+  OutputFolder::OutputFolder(const std::string &dir, MPI_Comm comm, bool overwrite,
+                             bool continues, std::string record)
+    : dir_(dir), comm_(comm), record_(std::move(record))
+  {
+    int rank = 0;
+    MPI_Comm_rank(comm, &rank);
+    root_ = rank == 0;
+    std::string error;
+    if (root_)
+      try
+        {
+          std::error_code ec;
+          fs::create_directories(dir_, ec);
+          if (ec || !fs::is_directory(dir_))
+            throw OutputError("cannot create Output/Directory " + dir_ +
+                              (ec ? ": " + ec.message() : std::string(": not a folder")));
+          lock_fd_ = take_lock(dir_);
+          const std::string marker = dir_ + "/" + complete_marker;
+          if (fs::exists(marker) && !overwrite && !continues)
+            throw InputError(
+              "output folder " + dir_ + " holds a finished run (" + marker + ", " +
+              [&] {
+                std::string t = read_all(marker);
+                while (!t.empty() && (t.back() == '\n' || t.back() == ' '))
+                  t.pop_back();
+                return t;
+              }() +
+              "); its results would be overwritten. Set Output/Directory to another folder, "
+              "run with --overwrite to replace them, or (DPM scenes) continue the run with "
+              "Particles/Restart from = its checkpoint in that folder");
+        }
+      catch (const std::exception &e)
+        {
+          error = e.what();
+        }
+    if (!error.empty() && lock_fd_ >= 0)
+      {
+        ::close(lock_fd_); // not ours to remove: the file may name a holder
+        lock_fd_ = -1;
+      }
+    throw_on_all_ranks(error, comm_);
+    current_folder = this;
+  }
+
+  OutputFolder::~OutputFolder()
+  {
+    if (current_folder == this)
+      current_folder = nullptr;
+    if (lock_fd_ >= 0)
+      {
+        std::error_code ec;
+        fs::remove(dir_ + "/" + lock_name, ec); // still held: nobody locks it meanwhile
+        ::close(lock_fd_);
+      }
+  }
+
+  void OutputFolder::accept_inputs()
+  {
+    if (accepted_)
+      return;
+    accepted_ = true;
+    std::string error;
+    if (root_)
+      try
+        {
+          std::error_code ec;
+          fs::remove(dir_ + "/" + complete_marker, ec);
+          // Whole or not at all: a record cut short would repeat another run.
+          dem::write_file_atomically(dir_ + "/parameters.prm", record_);
+        }
+      catch (const std::exception &e)
+        {
+          error = e.what();
+        }
+    throw_on_all_ranks(error, comm_);
+  }
+
+  void OutputFolder::mark_complete()
+  {
+    accept_inputs();
+    std::string error;
+    if (root_)
+      try
+        {
+          dem::write_file_atomically(dir_ + "/" + complete_marker,
+                                     "finished " + now_utc() + "\n");
+        }
+      catch (const std::exception &e)
+        {
+          error = e.what();
+        }
+    throw_on_all_ranks(error, comm_);
+  }
+
+  void inputs_checked()
+  {
+    if (current_folder)
+      current_folder->accept_inputs();
+  }
+} // namespace granflow
