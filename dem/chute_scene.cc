@@ -1,6 +1,7 @@
 #include "dem/chute_scene.h"
 
 #include "dem/checkpoint.h"
+#include "dem/output_check.h"
 #include "dem/particle_snapshots.h"
 
 #include <algorithm>
@@ -233,13 +234,13 @@ ChuteSceneResult run_chute_scene(const ChuteSceneSettings &s, std::ostream *flow
     if (have_monitor && root)
       write_results(s, monitor);
     write_profile();
-    if (timeseries_file.is_open())
-      timeseries_file.flush();
-    if (flow_file.is_open())
-      flow_file.flush();
+    flush_checked(timeseries_file, s.timeseries_csv);
+    flush_checked(flow_file, s.flow_csv);
   };
 
   result.run = run(*system, opt);
+  close_checked(flow_file, s.flow_csv);
+  close_checked(timeseries_file, s.timeseries_csv);
   if (!s.checkpoint.path.empty() &&
       (s.checkpoint.every == 0 || system->steps_done() % s.checkpoint.every != 0))
     write_checkpoint(checkpoint_path_for(s.checkpoint.path, *system), *system,

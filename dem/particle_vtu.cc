@@ -1,5 +1,7 @@
 #include "dem/particle_vtu.h"
 
+#include "dem/output_check.h"
+
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
@@ -161,8 +163,7 @@ void write_particles_vtu(const std::string &path, const ParticleState &p, VtuFor
         emit(static_cast<std::int64_t>(i));
     });
     out << "</PointData>\n</Piece>\n</UnstructuredGrid>\n</VTKFile>\n";
-    if (!out)
-      throw std::runtime_error("granflow::dem: writing '" + tmp + "' failed");
+    close_checked(out, tmp); // a full disk may fail only at the close
   }
   if (std::rename(tmp.c_str(), path.c_str()) != 0)
     throw std::runtime_error("granflow::dem: cannot rename '" + tmp + "' to '" + path + "'");
