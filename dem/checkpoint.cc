@@ -3,8 +3,13 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
+#include <iostream>
+#include <mutex>
+#include <set>
 #include <sstream>
+#include <stdexcept>
 
 #include <fcntl.h>
 #include <unistd.h>
@@ -49,9 +54,13 @@ void replace_atomically(const std::string &path, const std::function<void(std::o
     if (!out)
       throw CheckpointError("granflow::dem: cannot write " + tmp);
     fill(out);
+    errno = 0;
     out.flush();
+    out.close(); // a full disk may fail only here
     if (!out)
-      throw CheckpointError("granflow::dem: writing " + tmp + " failed");
+      throw CheckpointError("granflow::dem: writing " + tmp + " failed" +
+                            (errno ? std::string(": ") + std::strerror(errno) : std::string()) +
+                            " (is the disk full?); " + path + " is left as it was");
   }
   sync_path(tmp, false);
   if (std::rename(tmp.c_str(), path.c_str()) != 0)
@@ -86,6 +95,75 @@ void read_header(BinaryReader &r)
 }
 } // namespace
 
+std::uint64_t checkpoint_step(const std::string &path)
+{
+  return read_checkpoint(path).steps_done();
+}
+
+void keep_later_checkpoint(const std::string &path, std::uint64_t step)
+{
+  // Once per file and process: what this process wrote there itself is
+  // older than what it writes next.
+  static std::mutex m;
+  static std::set<std::string> seen;
+  {
+    std::lock_guard<std::mutex> lock(m);
+    if (!seen.insert(path).second)
+      return;
+  }
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec))
+    return;
+  std::uint64_t old_step = 0;
+  try
+    {
+      old_step = checkpoint_step(path);
+    }
+  catch (const std::exception &)
+    {
+      return; // damaged: nothing a restart could continue
+    }
+  if (old_step <= step)
+    return;
+  const std::string kept = path + ".step" + std::to_string(old_step);
+  if (std::rename(path.c_str(), kept.c_str()) != 0)
+    throw CheckpointError("granflow::dem: " + path + " holds a later step (" +
+                          std::to_string(old_step) + ") than this run's checkpoint (step " +
+                          std::to_string(step) + ") and cannot be kept as " + kept + ": " +
+                          std::strerror(errno));
+  std::cerr << "granflow: " << path << " held a later checkpoint (step " << old_step
+            << ") than this run writes (step " << step << "): kept as " << kept << std::endl;
+}
+
+std::string checkpoint_file_to_restart(const std::string &path, unsigned int rank,
+                                       unsigned int n_ranks)
+{
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  unsigned int written = 0; // rank files of a parallel checkpoint
+  while (fs::exists(path + ".rank" + std::to_string(written), ec))
+    ++written;
+  const bool serial = fs::exists(path, ec);
+  const auto ranks = [](unsigned int n) {
+    return std::to_string(n) + (n == 1 ? " rank" : " ranks");
+  };
+  if (n_ranks == 1 && !serial && written > 0)
+    throw std::invalid_argument(
+      "Particles/Restart from: " + path + " was written by a parallel run on " + ranks(written) +
+      " (" + path + ".rank0 ...); restart it with mpirun -np " + std::to_string(written));
+  if (n_ranks > 1 && written != n_ranks)
+    throw std::invalid_argument(
+      "Particles/Restart from: " + path + " was written " +
+      (written > 0 ? "on " + ranks(written) :
+       serial      ? std::string("on one rank (no .rank<R> files)") :
+                     std::string("nowhere (no such file)")) +
+      ", this run has " + ranks(n_ranks) + "; restart a checkpoint on as many ranks as wrote it" +
+      (serial && written == 0 ? " (without mpirun)" : ""));
+  if (n_ranks == 1 && !serial)
+    throw std::invalid_argument("Particles/Restart from: no checkpoint " + path);
+  return checkpoint_path_for(path, rank, n_ranks);
+}
+
 void write_checkpoint(const std::string &path, const DemSystem &system,
                       const CheckpointWriter &payload)
 {
@@ -110,6 +188,7 @@ void write_checkpoint(const std::string &path, const DemSystem &system,
     w.checksum();
   }
   const std::string bytes = buffer.str();
+  keep_later_checkpoint(path, system.steps_done());
   replace_atomically(path, [&](std::ostream &out) { out.write(bytes.data(), bytes.size()); });
 }
 

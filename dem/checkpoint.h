@@ -39,6 +39,23 @@ DemSystem read_checkpoint(const std::string &path, const CheckpointReader &paylo
 std::string checkpoint_path_for(const std::string &path, const DemSystem &system);
 std::string checkpoint_path_for(const std::string &path, unsigned int rank, unsigned int n_ranks);
 
+/// The file this rank restarts from (checkpoint_path_for), checked first:
+/// a checkpoint written on another number of ranks than `n_ranks`, or none
+/// at all, is an std::invalid_argument that says how many ranks wrote it.
+/// Every rank finds the same (it looks at every rank's file).
+std::string checkpoint_file_to_restart(const std::string &path, unsigned int rank,
+                                       unsigned int n_ranks);
+
+/// The step of the checkpoint at `path` (reads it whole).
+std::uint64_t checkpoint_step(const std::string &path);
+
+/// Called by write_checkpoint before it replaces `path` with the state of
+/// `step`: the first time this process writes `path`, a checkpoint already
+/// there of a later step (a run into the folder of a longer one) is not
+/// replaced but kept as PATH.step<N>, with a message. A checkpoint is the
+/// hours of a run; an earlier one must never replace it.
+void keep_later_checkpoint(const std::string &path, std::uint64_t step);
+
 /// Writes `text` to `path` atomically (tmp + fsync + rename), for result
 /// files rewritten during a run.
 void write_file_atomically(const std::string &path, const std::string &text);
