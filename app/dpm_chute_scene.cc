@@ -1,7 +1,10 @@
 #include "dpm_chute_scene.h"
 
 #include "cg_parameters.h"
+#include "dpm_common_parameters.h"
+#include "output_folder.h"
 
+#include "dem/checkpoint.h"
 #include "dem/chute_bed.h"
 #include "dem/chute_scene.h"
 #include "dem/particle_handler_exchange.h"
@@ -203,6 +206,51 @@ namespace granflow
       return dem::make_chute_bed(bed);
     }
 
+    /// A restart continues its checkpoint: refuse one that this run cannot
+    /// continue (another rank count) or whose physics the scene's entries
+    /// would silently change (the checkpoint's are used).
+    void check_restart(const dem::ChuteSceneSettings &s, MPI_Comm comm)
+    {
+      const unsigned int n_ranks = dealii::Utilities::MPI::n_mpi_processes(comm);
+      const std::string file = dem::checkpoint_file_to_restart(
+        s.restart_from, dealii::Utilities::MPI::this_mpi_process(comm), n_ranks);
+      const dem::DemSystem sys = dem::read_checkpoint(file);
+      if (sys.awaits_parallel_restore() && n_ranks == 1)
+        throw std::invalid_argument(
+          "Particles/Restart from: " + s.restart_from +
+          " is one rank's file of a checkpoint a parallel run wrote; restart it on as many "
+          "ranks as wrote it (mpirun -np N granflow ...) with Restart from naming the common "
+          "path, without .rank<R>");
+      const auto &c = s.chute;
+      const dem::Vec3 g = sys.settings().gravity;
+      const double gravity = std::sqrt(g.x * g.x + g.y * g.y + g.z * g.z);
+      const double theta = std::atan2(g.x, -g.z) * 180.0 / M_PI;
+      // The bulk pair (species 0, of mean mass m, reduced mass m/2):
+      // k_n = m_r (pi^2 + ln^2 e) / t_c^2, gamma_n = -2 m_r ln e / t_c.
+      double mass = 0.;
+      std::size_t n = 0;
+      const auto &p = sys.particles();
+      for (std::size_t i = 0; i < p.size(); ++i)
+        if (p.species[i] == 0)
+          {
+            mass += p.mass[i];
+            ++n;
+          }
+      const dem::PairConstants &pc = sys.species()(0, 0);
+      const double m_r = n > 0 ? 0.5 * mass / n : 0.5;
+      const double half_rate = pc.gamma_n / (2. * m_r);
+      const double t_c = M_PI / std::sqrt(std::max(pc.k_n / m_r - half_rate * half_rate, 1e-300));
+      const double e = std::exp(-half_rate * t_c);
+      const double dt = c.time_step > 0. ? c.time_step : c.contact_duration / 50.;
+      check_restart_entries({{"Chute/Inclination", c.theta_degrees, theta},
+                             {"Chute/Gravity", c.gravity, gravity},
+                             {"Contact/Contact duration", c.contact_duration, t_c},
+                             {"Contact/Restitution", c.restitution, e},
+                             {"Contact/Friction", c.mu, pc.mu},
+                             {"Particles/Time step (resolved)", dt, sys.settings().time_step}},
+                            s.restart_from, 1e-4);
+    }
+
     /// An intruder placed above the flowing layer would fall onto it or fly
     /// off: refuse it before the run. The layer's top: `settled_top` if
     /// positive (a generated bed that has not settled yet), else the highest
@@ -303,6 +351,7 @@ namespace granflow
       throw std::invalid_argument("Contact/Restitution must be in (0, 1]");
     if (!(s.chute.contact_duration > 0.))
       throw std::invalid_argument("Contact/Contact duration must be positive");
+    check_time_step(s.chute.time_step, s.chute.contact_duration);
     const bool generated = s.data_file.empty() && s.restart_from.empty(); // before it is read
     const std::uint64_t spin_up_steps =
       !s.restart_from.empty() ? 0 : spin_up_entry >= 0 ? spin_up_entry : generated ? 100000 : 0;
@@ -332,9 +381,20 @@ namespace granflow
     // all start from it.
     if (!s.data_file.empty())
       {
-        s.initial_state = std::make_shared<const dem::LammpsData>(dem::read_lammps_data(s.data_file));
+        try
+          {
+            s.initial_state =
+              std::make_shared<const dem::LammpsData>(dem::read_lammps_data(s.data_file));
+          }
+        catch (const std::runtime_error &e)
+          {
+            throw std::invalid_argument(std::string("Particles/Data file: ") + e.what());
+          }
         s.data_file.clear();
       }
+    if (!s.restart_from.empty())
+      check_restart(s, comm);
+    inputs_checked(); // every rank alike; the results start here
 
     // The initial state: the generated bed or the data file, then the
     // spin-up on it alone, whose end state the measured run starts from.

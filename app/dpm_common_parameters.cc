@@ -2,7 +2,10 @@
 
 #include <deal.II/base/parameter_handler.h>
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
+#include <sstream>
 #include <stdexcept>
 
 namespace granflow
@@ -48,6 +51,41 @@ namespace granflow
     prm.leave_subsection();
   }
 
+  void check_time_step(double dt, double contact_duration)
+  {
+    if (!(dt >= 0.0))
+      throw std::invalid_argument("Particles/Time step must be positive (0: t_c / 50), got " +
+                                  std::to_string(dt));
+    if (dt > contact_duration / 10.0)
+      {
+        std::ostringstream s;
+        s << "Particles/Time step = " << dt << " is too large for the contacts: a collision "
+          << "lasts t_c = " << contact_duration << " (Contact/Contact duration) and needs at "
+          << "least 10 steps, so dt <= t_c/10 = " << contact_duration / 10.0
+          << "; set Particles/Time step = 0 for t_c/50 = " << contact_duration / 50.0;
+        throw std::invalid_argument(s.str());
+      }
+  }
+
+  void check_restart_entries(const std::vector<RestartEntry> &entries,
+                             const std::string &checkpoint, double tolerance)
+  {
+    std::ostringstream s;
+    s.precision(10);
+    unsigned int n = 0;
+    for (const auto &e : entries)
+      if (std::fabs(e.given - e.in_checkpoint) >
+          tolerance * std::max({std::fabs(e.given), std::fabs(e.in_checkpoint), 1e-300}))
+        s << (n++ ? "; " : "") << e.name << " = " << e.given << " (the checkpoint's: "
+          << e.in_checkpoint << ")";
+    if (n > 0)
+      throw std::invalid_argument(
+        "Particles/Restart from: a restart continues the physics of its checkpoint " +
+        checkpoint + ", but " + (n == 1 ? "this entry differs: " : "these entries differ: ") +
+        s.str() + ". Set them as the run that wrote the checkpoint had them, or start a new "
+        "run without Restart from");
+  }
+
   DpmCommonParameters read_dpm_common_parameters(dealii::ParameterHandler &prm,
                                                  const std::string &scene_file)
   {
@@ -84,6 +122,7 @@ namespace granflow
                                   std::to_string(e));
     if (!(c.contact.contact_duration > 0.0))
       throw std::invalid_argument("Contact/Contact duration must be positive");
+    check_time_step(c.contact.time_step, c.contact.contact_duration);
     return c;
   }
 

@@ -10,6 +10,7 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 namespace dealii
 {
@@ -62,6 +63,26 @@ namespace granflow
       q.seed = seed;
     }
   };
+
+  /// Refuses a time step `dt` (Particles/Time step; 0 selects t_c / 50)
+  /// above t_c / 10: the linear spring-dashpot contact of duration t_c
+  /// (Contact/Contact duration, every pair's) is then resolved by fewer than
+  /// ten steps, and overlaps grow until the run blows up or, worse, runs
+  /// on with wrong forces. The message names both entries and t_c.
+  void check_time_step(double dt, double contact_duration);
+
+  /// An entry of a restarted run and the value its checkpoint holds.
+  struct RestartEntry
+  {
+    std::string name; ///< "Chute/Inclination"
+    double given, in_checkpoint;
+  };
+
+  /// A restart continues the checkpoint's physics: entries whose value
+  /// differs from the checkpoint's (relative tolerance `tolerance`) are
+  /// refused, all named in one std::invalid_argument.
+  void check_restart_entries(const std::vector<RestartEntry> &entries,
+                             const std::string &checkpoint, double tolerance = 1e-6);
 
   /// Reads what declare_dpm_common_parameters declared (call at the top
   /// level). Contact/Restitution outside (0, 1] and a non-positive

@@ -2,9 +2,11 @@
 
 #include "cg_parameters.h"
 #include "dpm_common_parameters.h"
+#include "output_folder.h"
 
 #include "dem/cg_depth_profile.h"
 #include "dem/checkpoint.h"
+#include "dem/output_check.h"
 #include "dem/particle_handler_exchange.h"
 #include "dem/particle_snapshots.h"
 #include "dem/plate_shear.h"
@@ -252,6 +254,36 @@ namespace granflow
         "Particles/Dimension = 2: the 2D (disk) plate-shear cell runs on one MPI rank only "
         "(the z-slab decomposition needs a box periodic in x and y; the disks' box is one "
         "particle thick and not periodic in y); run it without mpirun or with -np 1");
+    // A restart continues its checkpoint's physics: refuse entries that
+    // would silently not apply, and a checkpoint of another rank count.
+    dem::PlateShearRestart restart;
+    if (!restart_from.empty())
+      {
+        restart = dem::read_plate_checkpoint(
+          dem::checkpoint_file_to_restart(restart_from, rank, n_ranks), o);
+        if (restart.cell->system().awaits_parallel_restore() && n_ranks == 1)
+          throw std::invalid_argument(
+            "Particles/Restart from: " + restart_from +
+            " is one rank's file of a checkpoint a parallel run wrote; restart it on as many "
+            "ranks as wrote it, with Restart from naming the common path (without .rank<R>)");
+        const dem::PlateShearParameters &k = restart.cell->parameters();
+        check_restart_entries(
+          {{"Particles/Dimension", double(q.dimension), double(k.dimension)},
+           {"Particles/Particle diameter", q.diameter, k.diameter},
+           {"Particles/Polydispersity", q.polydispersity, k.polydispersity},
+           {"Contact/Contact duration", q.contact.contact_duration, k.contact.contact_duration},
+           {"Contact/Restitution", q.contact.restitution, k.contact.restitution},
+           {"Contact/Friction", q.contact.mu, k.contact.mu},
+           {"Contact/Rolling friction", q.contact.rolling_friction, k.contact.rolling_friction},
+           {"Particles/Time step", q.contact.time_step, k.contact.time_step},
+           {"Cell/Gravity (x component)", q.gravity.x, k.gravity.x},
+           {"Cell/Gravity (z component)", q.gravity.z, k.gravity.z},
+           {"Plates/Velocity", q.plate_velocity, k.plate_velocity},
+           {"Plates/Pressure", q.plate_pressure, k.plate_pressure}},
+          restart_from);
+      }
+    inputs_checked(); // every rank alike; the results start here
+
     std::function<std::shared_ptr<dem::ParticleExchange>()> make_exchange;
     if (n_ranks > 1)
       make_exchange = [comm]() { return dem::make_particle_handler_exchange(comm); };
@@ -294,8 +326,7 @@ namespace granflow
     std::ostream *progress = root ? &std::cout : nullptr;
     if (!restart_from.empty())
       {
-        dem::PlateShearRestart r =
-          dem::read_plate_checkpoint(dem::checkpoint_path_for(restart_from, rank, n_ranks), o);
+        dem::PlateShearRestart r = std::move(restart);
         cell_ptr = std::move(r.cell);
         run      = std::move(r.run);
         if (snapshot_every > 0)
@@ -303,7 +334,10 @@ namespace granflow
         if (n_ranks > 1)
           cell_ptr->distribute(make_exchange);
         if (root)
-          ts.open(dir + "/plate_timeseries.csv", std::ios::app);
+          {
+            ts.open(dir + "/plate_timeseries.csv", std::ios::app);
+            check_opened(ts, dir + "/plate_timeseries.csv");
+          }
         run->attach(root ? &ts : nullptr, progress, observe);
         if (root)
           std::cout << "plate shear: restarted from " << restart_from << " at step "
@@ -317,6 +351,7 @@ namespace granflow
         if (root)
           {
             ts.open(dir + "/plate_timeseries.csv");
+            check_opened(ts, dir + "/plate_timeseries.csv");
             o.timeseries = &ts;
           }
         o.progress   = progress;
@@ -341,7 +376,7 @@ namespace granflow
             run->total_steps();
         run->advance(cell, next);
         if (root)
-          ts.flush();
+          flush_checked(ts, dir + "/plate_timeseries.csv");
         if (checkpoint_every > 0)
           {
             dem::write_plate_checkpoint(dem::checkpoint_path_for(checkpoint_path, cell.system()),
@@ -354,19 +389,17 @@ namespace granflow
     dem::write_particles_vtu(dir + "/particles_final.vtu", cell.system()); // collective
     if (!root)
       return;
-    {
-      std::ofstream out(dir + "/profile.csv");
-      dem::write_plate_profile(out, s);
-    }
-    {
-      std::ofstream out(dir + "/summary.csv");
-      dem::write_plate_summary(out, s);
-    }
+    close_checked(ts, dir + "/plate_timeseries.csv");
+    // Whole or not at all (a full disk names the file).
+    const auto write = [&](const std::string &name, auto &&fill) {
+      std::ostringstream out;
+      fill(out);
+      dem::write_file_atomically(dir + "/" + name, out.str());
+    };
+    write("profile.csv", [&](std::ostream &out) { dem::write_plate_profile(out, s); });
+    write("summary.csv", [&](std::ostream &out) { dem::write_plate_summary(out, s); });
     if (!s.intruders.empty())
-      {
-        std::ofstream out(dir + "/intruders.csv");
-        dem::write_plate_intruders(out, s);
-      }
+      write("intruders.csv", [&](std::ostream &out) { dem::write_plate_intruders(out, s); });
     dem::print_plate_summary(std::cout, s);
     std::cout << "plate shear: " << n_ranks << " rank(s); results in " << dir
               << "/ (plate_timeseries.csv, profile.csv, summary.csv, "

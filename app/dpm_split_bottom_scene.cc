@@ -1,8 +1,10 @@
 #include "dpm_split_bottom_scene.h"
 
 #include "dpm_common_parameters.h"
+#include "output_folder.h"
 
 #include "continuum/shear_band_fit.h"
+#include "dem/checkpoint.h"
 #include "dem/particle_snapshots.h"
 #include "dem/split_bottom_wedge.h"
 
@@ -15,6 +17,7 @@
 #include <iomanip>
 #include <iostream>
 #include <random>
+#include <sstream>
 #include <stdexcept>
 
 namespace granflow
@@ -126,7 +129,7 @@ namespace granflow
       auto ci = [n](double s, double s2) {
         return n > 1 ? 1.96 * std::sqrt(std::max(0.0, (s2 - s * s / n) / (n - 1))) : NAN;
       };
-      std::ofstream out(path);
+      std::ostringstream out;
       out << "quantity,value,ci95\n" << std::setprecision(8);
       out << "R_c_top," << fit.centre << ',' << ci(sc, sc2) << '\n';
       out << "W_top," << fit.width << ',' << ci(sw, sw2) << '\n';
@@ -134,6 +137,7 @@ namespace granflow
       out << "n_points," << fit.n_points << ",\n";
       out << "surface_height," << surface << ",\n";
       out << "packing_fraction," << packing_fraction << ",\n";
+      dem::write_file_atomically(path, out.str()); // whole or not at all
       if (fit.valid)
         log << "split-bottom wedge: top layer erf fit R_c = " << fit.centre << " +- "
             << ci(sc, sc2) << ", W = " << fit.width << " +- " << ci(sw, sw2)
@@ -197,6 +201,25 @@ namespace granflow
       }
     else
       cell = std::make_unique<dem::SplitBottomWedge>(q, o);
+    if (!restart_from.empty())
+      {
+        // The checkpoint's physics is continued: entries that differ from it
+        // would silently not apply.
+        const auto &k = cell->parameters();
+        check_restart_entries(
+          {{"Cell/Inner radius", q.inner_radius, k.inner_radius},
+           {"Cell/Split radius", q.split_radius, k.split_radius},
+           {"Cell/Outer radius", q.outer_radius, k.outer_radius},
+           {"Cell/Wedge angle", q.wedge_angle, k.wedge_angle},
+           {"Cell/Angular velocity", q.omega, k.omega},
+           {"Cell/Gravity", q.gravity, k.gravity},
+           {"Contact/Contact duration", q.contact.contact_duration, k.contact.contact_duration},
+           {"Contact/Restitution", q.contact.restitution, k.contact.restitution},
+           {"Contact/Friction", q.contact.mu, k.contact.mu},
+           {"Particles/Time step", q.contact.time_step, k.contact.time_step}},
+          restart_from);
+      }
+    inputs_checked(); // the results start here
     // Snapshots of the owned particles (the wedge's ghost images left out).
     dem::SnapshotSeries snapshots(dir, "particles");
     if (!restart_from.empty() && snapshot_every > 0)
@@ -227,12 +250,14 @@ namespace granflow
       }
     dem::write_particles_vtu(dir + "/particles_final.vtu", cell->system());
     {
-      std::ofstream out(dir + "/top_omega.csv");
+      std::ostringstream out; // whole or not at all
       dem::write_omega_profile(out, cell->top_profile(), false);
+      dem::write_file_atomically(dir + "/top_omega.csv", out.str());
     }
     {
-      std::ofstream out(dir + "/omega_profiles.csv");
+      std::ostringstream out;
       dem::write_omega_profile(out, cell->profile(), true);
+      dem::write_file_atomically(dir + "/omega_profiles.csv", out.str());
     }
     write_band_fit(dir + "/band_fit.csv", cell->top_profile(), cell->surface_height(),
                    cell->packing_fraction(), std::cout);
