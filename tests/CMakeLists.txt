@@ -1,3 +1,15 @@
+# Tests write into the same folders at every ctest run and regenerate their
+# results on purpose: granflow's protection of a finished run's folder
+# (app/output_folder.h) is off for them (GRANFLOW_OVERWRITE=1, as
+# --overwrite). Call at the end of each tests CMakeLists.txt; the fault suite
+# (tests/faults) checks the protection itself and does not.
+function(granflow_tests_may_overwrite)
+  get_property(_tests DIRECTORY PROPERTY TESTS)
+  foreach(_t IN LISTS _tests)
+    set_property(TEST ${_t} APPEND PROPERTY ENVIRONMENT GRANFLOW_OVERWRITE=1)
+  endforeach()
+endfunction()
+
 include(GoogleTest)
 add_executable(test_rheology test_rheology.cc test_couette_reference.cc test_shear_band_fit.cc
   test_nonlocal_rheology.cc)
@@ -212,3 +224,9 @@ add_test(NAME validation_full_smoke
     ${CMAKE_CURRENT_BINARY_DIR}/test_output/validation_full_smoke)
 set_tests_properties(validation_full_smoke PROPERTIES TIMEOUT 900 LABELS validation
   PROCESSORS 2 PASS_REGULAR_EXPRESSION "all full-path checks passed")
+
+granflow_tests_may_overwrite()
+
+# Faults a hostile user provokes: refused with a message that names what to
+# fix, earlier results intact (tests/faults/fault_suite.py).
+add_subdirectory(faults)

@@ -34,3 +34,5 @@ add_test(NAME install_tree
     ${CMAKE_COMMAND} ${PROJECT_BINARY_DIR} ${_cli_out}/install_tree ${PROJECT_VERSION})
 set_tests_properties(install_tree PROPERTIES TIMEOUT 300
   PASS_REGULAR_EXPRESSION "all install-tree checks passed")
+
+granflow_tests_may_overwrite()

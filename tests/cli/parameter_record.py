@@ -10,10 +10,13 @@ working directory.
    entries), and nothing into B.
 3. The DPM scenes' scene-relative file entries (Particles/Data file,
    Particles/Restart from) are written absolute, resolved against the scene
-   file's folder; Checkpoint/File stays relative to the output folder. These
-   runs stop at the missing file, after the record is written.
+   file's folder; Checkpoint/File stays relative to the output folder (short
+   dpm_chute runs of 10 steps from a copy of the chute state, then from
+   their checkpoint).
+4. A rejected input writes no record: a missing Particles/Data file stops
+   the run before parameters.prm is written.
 
-usage: parameter_record.py GRANFLOW SCENES_DIR VERSION WORK_DIR
+usage: parameter_record.py GRANFLOW SCENES_DIR VERSION WORK_DIR [STATE_FILE]
 """
 import os
 import re
@@ -105,31 +108,47 @@ def main():
           f"{len(same)} byte-identical ({', '.join(sorted(same))})")
 
     # 3. Scene-relative entries, resolved against the scene file's folder.
-    cases = [("dpm_chute.prm", "Particles/Data file", "data/none.data"),
-             ("dpm_plate_shear_2d.prm", "Particles/Restart from", "state/none.bin")]
-    for scene, entry, value in cases:
-        copy = os.path.join(scene_dir, scene)
-        shutil.copy(os.path.join(scenes, scene), copy)
-        out = "out_" + os.path.splitext(scene)[0]
-        overrides = ["--set", f"{entry}={value}", "--set", f"Output/Directory={out}"]
+    state = sys.argv[5] if len(sys.argv) > 5 else os.path.join(scenes, "..", "data",
+                                                                "chute_t20.data")
+    os.makedirs(os.path.join(scene_dir, "data"))
+    os.makedirs(os.path.join(scene_dir, "state"))
+    shutil.copy(state, os.path.join(scene_dir, "data", "state.data"))
+    copy = os.path.join(scene_dir, "dpm_chute.prm")
+    shutil.copy(os.path.join(scenes, "dpm_chute.prm"), copy)
+    short = ["--set", "Particles/Steps=10", "--set", "Checkpoint/Every=1000",
+             "--set", "Output/Snapshot every=0", "--set", "Output/Progress every=0"]
+    cases = [("Particles/Data file", "data/state.data", "out_data"),
+             ("Particles/Restart from", "state/checkpoint.bin", "out_restart")]
+    for entry, value, out in cases:
+        overrides = short + ["--set", f"{entry}={value}", "--set", f"Output/Directory={out}"]
         if entry != "Particles/Restart from":
             overrides += ["--set", "Particles/Restart from="]
-        r = run([granflow, os.path.relpath(copy, cwd_c)] + overrides, cwd_c, expect_ok=False)
+        run([granflow, os.path.relpath(copy, cwd_c)] + overrides, cwd_c)
         rec = os.path.join(cwd_c, out, "parameters.prm")
-        if not os.path.isfile(rec):
-            fail(f"{scene}: no {rec} (exit {r.returncode}: {r.stderr.strip()})")
         e = entries(rec)
         want = os.path.join(scene_dir, value)
         if e.get(entry) != want:
-            fail(f"{scene}: {entry} in the record is {e.get(entry)!r}, not {want!r}")
+            fail(f"{entry} in the record is {e.get(entry)!r}, not {want!r}")
         if e.get("Output/Directory") != os.path.join(cwd_c, out):
-            fail(f"{scene}: Output/Directory is {e.get('Output/Directory')!r}")
+            fail(f"Output/Directory is {e.get('Output/Directory')!r}")
         if e.get("Checkpoint/File") != "checkpoint.bin":
-            fail(f"{scene}: Checkpoint/File is {e.get('Checkpoint/File')!r}, not relative")
+            fail(f"Checkpoint/File is {e.get('Checkpoint/File')!r}, not relative")
         if entry != "Particles/Restart from" and e.get("Particles/Restart from") != "":
-            fail(f"{scene}: an empty Restart from became {e.get('Particles/Restart from')!r}")
-        print(f"{scene}: {entry} = {e[entry]}, Checkpoint/File = {e['Checkpoint/File']}"
-              f" (the run then stopped: {r.stderr.strip()[:120]})")
+            fail(f"an empty Restart from became {e.get('Particles/Restart from')!r}")
+        print(f"dpm_chute: {entry} = {e[entry]}, Checkpoint/File = {e['Checkpoint/File']}")
+        # The first run's checkpoint is the second one's restart.
+        shutil.copy(os.path.join(cwd_c, out, "checkpoint.bin"),
+                    os.path.join(scene_dir, "state", "checkpoint.bin"))
+
+    # 4. A rejected input: no record.
+    r = run([granflow, os.path.relpath(copy, cwd_c), "--set", "Particles/Data file=data/none.data",
+             "--set", "Particles/Restart from=", "--set", "Output/Directory=out_missing"],
+            cwd_c, expect_ok=False)
+    rec = os.path.join(cwd_c, "out_missing", "parameters.prm")
+    if r.returncode == 0 or os.path.exists(rec):
+        fail(f"a missing Particles/Data file: exit {r.returncode}, record written: "
+             f"{os.path.exists(rec)}")
+    print(f"missing data file: refused ({r.stderr.strip()[:120]}), no record written")
     print("all parameter-record checks passed")
 
 

@@ -135,3 +135,5 @@ add_test(NAME dem.split_bottom_wedge_scene
           ${CMAKE_CURRENT_BINARY_DIR}/split_bottom_wedge)
 set_tests_properties(dem.split_bottom_wedge_scene PROPERTIES TIMEOUT 300
   PASS_REGULAR_EXPRESSION "split-bottom wedge scene checks passed")
+
+granflow_tests_may_overwrite()

@@ -17,3 +17,5 @@ if(TARGET granflow)
       ${CMAKE_CURRENT_BINARY_DIR}/test_output/scenes)
   set_tests_properties(intruder.scenes_against_closed_forms PROPERTIES TIMEOUT 120)
 endif()
+
+granflow_tests_may_overwrite()
