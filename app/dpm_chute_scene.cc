@@ -394,6 +394,12 @@ namespace granflow
       }
     if (!s.restart_from.empty())
       check_restart(s, comm);
+    // Intruders against the layer they start in: here if that is the data
+    // file's or the generated bed's unsettled one, after the spin-up if that
+    // makes it (the spin-up writes files first).
+    const bool layer_known = spin_up_steps == 0 && (!generated || settling_steps == 0);
+    if (s.restart_from.empty() && !s.intruders.empty() && layer_known)
+      check_intruders_in_layer(s, generated ? dem::chute_bed_settled_height(bed) : -1.);
     inputs_checked(); // every rank alike; the results start here
 
     // The initial state: the generated bed or the data file, then the
@@ -431,7 +437,7 @@ namespace granflow
           run_alone(s, *s.initial_state, s.chute.theta_degrees, spin_up_steps,
                     dir + "/spin_up_flow.csv", dir + "/spun_up.data", comm));
       }
-    if (s.restart_from.empty() && !s.intruders.empty())
+    if (s.restart_from.empty() && !s.intruders.empty() && !layer_known)
       check_intruders_in_layer(s, generated && spin_up_steps == 0 && settling_steps == 0 ?
                                     dem::chute_bed_settled_height(bed) :
                                     -1.);

@@ -7,7 +7,7 @@
 #include <fstream>
 #include <iostream>
 #include <mutex>
-#include <set>
+#include <map>
 #include <sstream>
 #include <stdexcept>
 
@@ -100,39 +100,43 @@ std::uint64_t checkpoint_step(const std::string &path)
   return read_checkpoint(path).steps_done();
 }
 
-void keep_later_checkpoint(const std::string &path, std::uint64_t step)
+std::string file_for_checkpoint(const std::string &path, std::uint64_t step)
 {
-  // Once per file and process: what this process wrote there itself is
-  // older than what it writes next.
-  static std::mutex m;
-  static std::set<std::string> seen;
+  // Per file and process: the step of the checkpoint another run left there
+  // (0: none or passed), and this run's own file beside it.
+  struct Held
   {
-    std::lock_guard<std::mutex> lock(m);
-    if (!seen.insert(path).second)
-      return;
-  }
+    std::uint64_t step = 0;
+    std::string beside;
+  };
+  static std::mutex m;
+  static std::map<std::string, Held> held;
+  std::lock_guard<std::mutex> lock(m);
+  auto [it, first] = held.try_emplace(path);
+  Held &h = it->second;
   std::error_code ec;
-  if (!std::filesystem::exists(path, ec))
-    return;
-  std::uint64_t old_step = 0;
-  try
+  if (first && std::filesystem::exists(path, ec))
+    try
+      {
+        h.step = checkpoint_step(path);
+      }
+    catch (const std::exception &)
+      {
+        h.step = 0; // damaged: nothing a restart could continue
+      }
+  if (!h.beside.empty())
+    std::filesystem::remove(h.beside, ec); // superseded by the one written now
+  h.beside.clear();
+  if (step >= h.step)
     {
-      old_step = checkpoint_step(path);
+      h.step = 0;
+      return path;
     }
-  catch (const std::exception &)
-    {
-      return; // damaged: nothing a restart could continue
-    }
-  if (old_step <= step)
-    return;
-  const std::string kept = path + ".step" + std::to_string(old_step);
-  if (std::rename(path.c_str(), kept.c_str()) != 0)
-    throw CheckpointError("granflow::dem: " + path + " holds a later step (" +
-                          std::to_string(old_step) + ") than this run's checkpoint (step " +
-                          std::to_string(step) + ") and cannot be kept as " + kept + ": " +
-                          std::strerror(errno));
-  std::cerr << "granflow: " << path << " held a later checkpoint (step " << old_step
-            << ") than this run writes (step " << step << "): kept as " << kept << std::endl;
+  h.beside = path + ".step" + std::to_string(step);
+  std::cerr << "granflow: " << path << " holds a later checkpoint (step " << h.step
+            << ") than this run has reached (step " << step << "): it stays, this run's is "
+            << h.beside << " until it passes step " << h.step << std::endl;
+  return h.beside;
 }
 
 std::string checkpoint_file_to_restart(const std::string &path, unsigned int rank,
@@ -188,8 +192,8 @@ void write_checkpoint(const std::string &path, const DemSystem &system,
     w.checksum();
   }
   const std::string bytes = buffer.str();
-  keep_later_checkpoint(path, system.steps_done());
-  replace_atomically(path, [&](std::ostream &out) { out.write(bytes.data(), bytes.size()); });
+  replace_atomically(file_for_checkpoint(path, system.steps_done()),
+                     [&](std::ostream &out) { out.write(bytes.data(), bytes.size()); });
 }
 
 DemSystem read_checkpoint(const std::string &path, const CheckpointReader &payload,

@@ -49,12 +49,13 @@ std::string checkpoint_file_to_restart(const std::string &path, unsigned int ran
 /// The step of the checkpoint at `path` (reads it whole).
 std::uint64_t checkpoint_step(const std::string &path);
 
-/// Called by write_checkpoint before it replaces `path` with the state of
-/// `step`: the first time this process writes `path`, a checkpoint already
-/// there of a later step (a run into the folder of a longer one) is not
-/// replaced but kept as PATH.step<N>, with a message. A checkpoint is the
-/// hours of a run; an earlier one must never replace it.
-void keep_later_checkpoint(const std::string &path, std::uint64_t step);
+/// The file write_checkpoint writes the state of `step` to: `path`, unless
+/// `path` holds a later step that this process did not write (a run into
+/// the folder of a longer one, e.g. the same command again after the first
+/// was killed): that checkpoint is the hours of a run and stays, and this
+/// run's goes to PATH.step<N> (a message says so; each replaces the last)
+/// until the run passes the step of the one at `path`.
+std::string file_for_checkpoint(const std::string &path, std::uint64_t step);
 
 /// Writes `text` to `path` atomically (tmp + fsync + rename), for result
 /// files rewritten during a run.

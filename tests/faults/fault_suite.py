@@ -1,0 +1,267 @@
+#!/usr/bin/python3
+"""Faults a hostile user provokes (ctest faults.*): each bad input or broken
+environment must end with a nonzero exit, a message that names what to fix
+(the entry, the file or the folder), and the earlier results in the output
+folder intact, byte for byte.
+
+usage: fault_suite.py CASE GRANFLOW MPIEXEC SCENES_DIR STATE_FILE WORK_DIR
+
+CASE: protected_folder, lock, record_kept, checkpoint_kept, failed_write,
+truncated_data, atoms_outside_box, time_step, restart_physics, rank_count.
+Every case but rank_count runs the dpm_chute scene from STATE_FILE (the
+flowing chute state, ~6000 spheres) for a few hundred steps on one rank
+(~1 s per run)."""
+import fcntl
+import os
+import shutil
+import subprocess
+import sys
+import time
+
+case, granflow, mpiexec, scenes, state, work = sys.argv[1:7]
+work = os.path.join(os.path.abspath(work), case)
+# The suite checks the folder protection itself: no blanket overwrite.
+ENV = {k: v for k, v in os.environ.items() if k != "GRANFLOW_OVERWRITE"}
+ENV.update(OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
+           OMPI_MCA_rmaps_base_oversubscribe="1")
+failures = []
+
+
+def check(ok, what):
+    print(("ok: " if ok else "FAILED: ") + what)
+    if not ok:
+        failures.append(what)
+
+
+def chute(out, *sets, steps=400, every=200, data=None):
+    """The dpm_chute command: `steps` steps from the chute state into `out`."""
+    cmd = [granflow, os.path.join(scenes, "dpm_chute.prm"),
+           "--set", "Particles/Data file=" + (data or state),
+           "--set", f"Particles/Steps={steps}", "--set", f"Checkpoint/Every={every}",
+           "--set", "Output/Snapshot every=0", "--set", "Output/Progress every=0",
+           "--set", "Measurements/Start step=0", "--set", "Output/Directory=" + out]
+    for s in sets:
+        cmd += ["--set", s] if "=" in s else [s]
+    return cmd
+
+
+def run(cmd, expect_ok, ranks=0):
+    if ranks:
+        cmd = [mpiexec, "-np", str(ranks)] + cmd
+    t0 = time.time()
+    r = subprocess.run(cmd, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    log = r.stdout + r.stderr
+    if expect_ok and r.returncode != 0:
+        print(log[-3000:])
+        sys.exit(f"FAIL: a run that must succeed exited {r.returncode}: {' '.join(cmd)}")
+    print(f"  ({time.time() - t0:.1f} s, exit {r.returncode})")
+    return r.returncode, r.stderr
+
+
+def files(d):
+    """Every file of folder d (its lock file aside), name -> bytes."""
+    out = {}
+    for n in sorted(os.listdir(d)):
+        p = os.path.join(d, n)
+        if os.path.isfile(p) and n != ".granflow.lock":
+            with open(p, "rb") as f:
+                out[n] = f.read()
+    return out
+
+
+def refused(rc, err, *names):
+    """Nonzero exit, and the message names each of `names`."""
+    message = err.strip().splitlines()[-1] if err.strip() else ""
+    print("  message: " + message)
+    check(rc != 0, f"nonzero exit ({rc})")
+    for n in names:
+        check(n in err, f"the message names {n!r}")
+
+
+def intact(before, d, what="the earlier results"):
+    after = files(d)
+    changed = sorted(n for n in set(before) | set(after) if before.get(n) != after.get(n))
+    check(not changed, f"{what} in {d} intact" + (f" (changed: {changed})" if changed else ""))
+
+
+shutil.rmtree(work, ignore_errors=True)
+os.makedirs(work)
+d = os.path.join(work, "run")
+
+if case == "protected_folder":
+    # The same command again into the folder of a finished run.
+    run(chute(d), True)
+    before = files(d)
+    check("run_complete" in before, "a finished run leaves run_complete")
+    rc, err = run(chute(d), False)
+    refused(rc, err, d, "finished run", "--overwrite", "Output/Directory")
+    intact(before, d)
+    # A restart from the folder's own checkpoint continues it.
+    run(chute(d, "Particles/Restart from=" + os.path.join(d, "checkpoint.bin"), steps=600), True)
+    # --overwrite replaces it.
+    run(chute(d, "--overwrite"), True)
+    check(os.path.exists(os.path.join(d, "run_complete")), "--overwrite runs anew")
+
+elif case == "lock":
+    run(chute(d), True)
+    before = files(d)
+    lock = os.path.join(d, ".granflow.lock")
+    # Another run holds the folder (its lock, as granflow takes it).
+    with open(lock, "w") as held:
+        held.write(f"granflow pid {os.getpid()} host test\n")
+        held.flush()
+        fcntl.flock(held, fcntl.LOCK_EX)
+        rc, err = run(chute(d, "--overwrite"), False)
+        refused(rc, err, "in use", str(os.getpid()), lock)
+    intact(before, d)
+    # A lock left by a killed run: its process is gone, the lock is taken over.
+    dead = subprocess.Popen(["true"])
+    dead.wait()
+    with open(lock, "w") as stale:
+        stale.write(f"granflow pid {dead.pid} host test\n")
+    rc, err = run(chute(d, "--overwrite"), True)
+    check("taking over the stale lock" in err and str(dead.pid) in err,
+          "a stale lock is taken over with a message naming its process")
+    check(not os.path.exists(lock), "the run removes its lock at the end")
+
+elif case == "record_kept":
+    # Rejected inputs (--overwrite given) do not rewrite parameters.prm or
+    # anything else beside the finished run's results.
+    run(chute(d), True)
+    before = files(d)
+    rc, err = run(chute(d, "--overwrite", "Particles/Time step=0.002"), False)
+    refused(rc, err, "Particles/Time step")
+    intact(before, d, "parameters.prm and the results")
+    rc, err = run(chute(d, "--overwrite", data=os.path.join(work, "none.data")), False)
+    refused(rc, err, "Particles/Data file", "none.data")
+    intact(before, d, "parameters.prm and the results")
+    rc, err = run(chute(d, "--overwrite", "Intruders/Intruders=S=2,mode=tethered,k=20,z=80"),
+                  False)
+    refused(rc, err, "Intruders/Intruders")
+    intact(before, d, "parameters.prm and the results")
+
+elif case == "checkpoint_kept":
+    run(chute(d, steps=3000, every=1000), True)
+    before = files(d)
+    # The same command again into the finished folder: refused, untouched.
+    rc, err = run(chute(d, steps=3000, every=1000), False)
+    refused(rc, err, "finished run")
+    intact(before, d)
+    # The folder of a run killed after its last checkpoint (no run_complete):
+    # the same command again, killed after its first checkpoint.
+    os.remove(os.path.join(d, "run_complete"))
+    ckpt = os.path.join(d, "checkpoint.bin")
+    p = subprocess.Popen(chute(d, steps=3000, every=1000), env=ENV, stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True)
+    t0 = time.time()
+    while not os.path.exists(ckpt + ".step1000") and p.poll() is None and time.time() - t0 < 60:
+        time.sleep(0.02)
+    p.kill()
+    _, err = p.communicate()
+    print("  message: " + (err.strip().splitlines() or [""])[-1])
+    with open(ckpt, "rb") as f:
+        same = f.read() == before["checkpoint.bin"]
+    check(same, "checkpoint.bin still holds step 3000 (not replaced by the re-run's step 1000)")
+    check("holds a later checkpoint (step 3000)" in err and "checkpoint.bin.step1000" in err,
+          "the re-run says where its own earlier checkpoint went")
+    # It continues: a restart from it starts at step 3000.
+    rc, err = run(chute(d, "Particles/Restart from=" + ckpt, steps=3200), True)
+
+elif case == "failed_write":
+    # A full disk under flow.csv (a stream written during the run).
+    os.makedirs(d)
+    os.symlink("/dev/full", os.path.join(d, "flow.csv"))
+    rc, err = run(chute(d), False)
+    refused(rc, err, os.path.join(d, "flow.csv"), "failed")
+    check(not os.path.exists(os.path.join(d, "run_complete")), "no run_complete after it")
+    # An Output/Directory that cannot be a folder (under a regular file).
+    blocker = os.path.join(work, "file")
+    open(blocker, "w").close()
+    rc, err = run(chute(os.path.join(blocker, "out")), False)
+    refused(rc, err, os.path.join(blocker, "out"), "Output/Directory")
+    # A full disk under a result file written whole (intruders.csv): the
+    # temporary fails, the file named; written files are never half there.
+    e = os.path.join(work, "whole")
+    os.makedirs(e)
+    os.symlink("/dev/full", os.path.join(e, "intruders.csv.tmp"))
+    rc, err = run(chute(e), False)
+    refused(rc, err, os.path.join(e, "intruders.csv.tmp"), "failed")
+
+elif case == "truncated_data":
+    with open(state) as f:
+        lines = f.readlines()
+    v = next(i for i, l in enumerate(lines) if l.startswith("Velocities"))
+    cut = os.path.join(work, "cut.data")
+    with open(cut, "w") as f:  # cut inside the Velocities section, at a line end
+        f.writelines(lines[:v + 2 + 1000])
+    rc, err = run(chute(d, data=cut), False)
+    refused(rc, err, "Particles/Data file", cut, "Velocities", "1000")
+    check(not os.path.exists(os.path.join(d, "parameters.prm")), "no parameters.prm written")
+    half = os.path.join(work, "half.data")
+    with open(half, "w") as f:  # and inside a line
+        f.writelines(lines[:v + 2 + 1000])
+        f.write(lines[v + 2 + 1000][:20])
+    rc, err = run(chute(d, data=half), False)
+    refused(rc, err, half, "id vx vy vz")
+
+elif case == "atoms_outside_box":
+    with open(state) as f:
+        lines = f.readlines()
+    a = next(i for i, l in enumerate(lines) if l.startswith("Atoms"))
+    fields = lines[a + 2].split()
+    fields[6] = "80.5"  # z above zhi
+    lines[a + 2] = " ".join(fields) + "\n"
+    bad = os.path.join(work, "outside.data")
+    with open(bad, "w") as f:
+        f.writelines(lines)
+    run(chute(d), True)
+    before = files(d)
+    rc, err = run(chute(d, "--overwrite", data=bad), False)
+    refused(rc, err, "Particles/Data file", bad, f"atom {fields[0]}", "outside the box", "80.5")
+    intact(before, d)
+
+elif case == "time_step":
+    rc, err = run(chute(d, "Particles/Time step=0.001"), False)
+    refused(rc, err, "Particles/Time step", "0.001", "t_c = 0.005", "Contact/Contact duration")
+    check(not os.path.exists(os.path.join(d, "parameters.prm")), "no parameters.prm written")
+    # The same check in the cells with a species table (plate shear).
+    rc, err = run([granflow, os.path.join(scenes, "dpm_plate_shear_2d.prm"),
+                   "--set", "Particles/Time step=0.01", "--set", "Output/Directory=" + d], False)
+    refused(rc, err, "Particles/Time step = 0.01", "too large", "t_c = 0.005")
+    check(not os.path.exists(os.path.join(d, "parameters.prm")), "no parameters.prm written")
+
+elif case == "restart_physics":
+    run(chute(d), True)
+    before = files(d)
+    ckpt = os.path.join(d, "checkpoint.bin")
+    rc, err = run(chute(d, "Particles/Restart from=" + ckpt, "Chute/Inclination=25",
+                        "Contact/Friction=0.4", steps=600), False)
+    refused(rc, err, "Chute/Inclination = 25", "22", "Contact/Friction = 0.4", ckpt)
+    intact(before, d)
+
+elif case == "rank_count":
+    # A one-rank checkpoint on two ranks, and a two-rank one on one rank
+    # (by its common path and by one rank's file): refused, no crash.
+    run(chute(d), True)
+    one = os.path.join(d, "checkpoint.bin")
+    before = files(d)
+    rc, err = run(chute(d, "Particles/Restart from=" + one, steps=600), False, ranks=2)
+    refused(rc, err, one, "one rank", "2 ranks")
+    intact(before, d)
+    e = os.path.join(work, "two")
+    run(chute(e, steps=200, every=200), True, ranks=2)
+    two = os.path.join(e, "checkpoint.bin")
+    before = files(e)
+    rc, err = run(chute(e, "Particles/Restart from=" + two, steps=400), False)
+    refused(rc, err, two, "2 ranks", "mpirun -np 2")
+    rc, err = run(chute(e, "Particles/Restart from=" + two + ".rank0", steps=400), False)
+    refused(rc, err, two + ".rank0", "one rank's file")
+    check(rc not in (-11, 139), "no segmentation fault")
+    intact(before, e)
+
+else:
+    sys.exit("unknown case " + case)
+
+if failures:
+    sys.exit(f"FAIL: {len(failures)} check(s) of {case} failed")
+print(f"PASS: {case}")
