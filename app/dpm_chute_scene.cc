@@ -247,7 +247,7 @@ namespace granflow
                              {"Contact/Contact duration", c.contact_duration, t_c},
                              {"Contact/Restitution", c.restitution, e},
                              {"Contact/Friction", c.mu, pc.mu},
-                             {"Particles/Time step (resolved)", dt, sys.settings().time_step}},
+                             {"Particles/Time step (0: t_c/50)", dt, sys.settings().time_step}},
                             s.restart_from, 1e-4);
     }
 

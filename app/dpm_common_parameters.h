@@ -71,6 +71,12 @@ namespace granflow
   /// on with wrong forces. The message names both entries and t_c.
   void check_time_step(double dt, double contact_duration);
 
+  /// The time step a run uses: Particles/Time step, or t_c / 50 for 0.
+  inline double resolved_dt(const dem::ContactParameters &c)
+  {
+    return c.time_step > 0.0 ? c.time_step : c.contact_duration / 50.0;
+  }
+
   /// An entry of a restarted run and the value its checkpoint holds.
   struct RestartEntry
   {

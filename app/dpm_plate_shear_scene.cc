@@ -275,7 +275,7 @@ namespace granflow
            {"Contact/Restitution", q.contact.restitution, k.contact.restitution},
            {"Contact/Friction", q.contact.mu, k.contact.mu},
            {"Contact/Rolling friction", q.contact.rolling_friction, k.contact.rolling_friction},
-           {"Particles/Time step", q.contact.time_step, k.contact.time_step},
+           {"Particles/Time step (0: t_c/50)", resolved_dt(q.contact), resolved_dt(k.contact)},
            {"Cell/Gravity (x component)", q.gravity.x, k.gravity.x},
            {"Cell/Gravity (z component)", q.gravity.z, k.gravity.z},
            {"Plates/Velocity", q.plate_velocity, k.plate_velocity},

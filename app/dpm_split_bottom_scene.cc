@@ -216,7 +216,7 @@ namespace granflow
            {"Contact/Contact duration", q.contact.contact_duration, k.contact.contact_duration},
            {"Contact/Restitution", q.contact.restitution, k.contact.restitution},
            {"Contact/Friction", q.contact.mu, k.contact.mu},
-           {"Particles/Time step", q.contact.time_step, k.contact.time_step}},
+           {"Particles/Time step (0: t_c/50)", resolved_dt(q.contact), resolved_dt(k.contact)}},
           restart_from);
       }
     inputs_checked(); // the results start here
