@@ -20,11 +20,14 @@
 #include <deal.II/base/mpi.h>
 #include <deal.II/base/parameter_handler.h>
 
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <sstream>
+
+#include <unistd.h>
 
 namespace
 {
@@ -48,6 +51,86 @@ namespace
          "                environment, for scripts that regenerate results on purpose)\n"
          "or the run continues a checkpoint of that folder (DPM: Particles/Restart from).\n"
          "A run locks its folder (OUTPUT/.granflow.lock): a second run into it is refused.\n";
+  }
+  /// The entry `name` of subsection path `sections` (empty if undeclared).
+  std::string entry_or_empty(dealii::ParameterHandler &prm, const std::vector<std::string> &sections,
+                             const std::string &name)
+  {
+    std::string value;
+    for (const auto &s : sections)
+      prm.enter_subsection(s);
+    try
+      {
+        value = prm.get(name);
+      }
+    catch (const dealii::ExceptionBase &)
+      {}
+    for (std::size_t k = 0; k < sections.size(); ++k)
+      prm.leave_subsection();
+    return value;
+  }
+
+  /// A continuum mesh whose uniform refinement alone cannot fit in memory is
+  /// refused before the run spends hours getting there: the coarse mesh's
+  /// cells times 2^(dim Global refinements), about 13 (2D) or 25 (3D)
+  /// Taylor-Hood DoFs per cell, at least 1 kB (2D) or 2 kB (3D) of matrix
+  /// and solver per DoF (measured: 5.5 GB per rank for 0.97M DoFs of the 3D
+  /// ring on 2 ranks, 11 kB per DoF), against the physical memory of the
+  /// nodes the run has. A lower bound: adaptive cycles add to it.
+  void check_mesh_fits_memory(dealii::ParameterHandler &prm, const std::string &scene,
+                              MPI_Comm comm)
+  {
+    const std::string r = entry_or_empty(prm, {"Solver"}, "Global refinements");
+    if (r.empty())
+      return;
+    const auto number = [&](const std::string &name) {
+      const std::string v = entry_or_empty(prm, {"Geometry"}, name);
+      return v.empty() ? 1. : std::stod(v);
+    };
+    unsigned int dim = 2;
+    double       coarse = 1.;
+    if (scene == "couette")
+      {
+        const bool planar = entry_or_empty(prm, {"Geometry"}, "Formulation") == "planar";
+        const double radial = number("Radial cells");
+        coarse = (radial > 0 ? radial : planar ? 8 : 64) *
+                 (planar ? number("Azimuthal cells") : number("Axial cells"));
+      }
+    else if (scene == "split_bottom")
+      {
+        dim = static_cast<unsigned int>(number("Dimension"));
+        coarse = number("Radial cells") * number("Axial cells") *
+                 (dim == 3 ? number("Azimuthal cells") : 1.);
+      }
+    else if (scene == "chute")
+      coarse = number("Cells along the slope") * number("Cells over the depth");
+    const int    refinements = std::stoi(r);
+    const double cells = coarse * std::pow(2., dim * refinements);
+    const double dofs  = cells * (dim == 3 ? 25. : 13.);
+    const double bytes = dofs * (dim == 3 ? 2048. : 1024.);
+    // The memory of the nodes: this node's times the nodes (ranks / ranks
+    // per node).
+    MPI_Comm node;
+    MPI_Comm_split_type(comm, MPI_COMM_TYPE_SHARED, 0, MPI_INFO_NULL, &node);
+    int on_node = 1, n_ranks = 1;
+    MPI_Comm_size(node, &on_node);
+    MPI_Comm_size(comm, &n_ranks);
+    MPI_Comm_free(&node);
+    const double node_bytes =
+      static_cast<double>(::sysconf(_SC_PHYS_PAGES)) * static_cast<double>(::sysconf(_SC_PAGESIZE));
+    const double available = node_bytes * std::max(1, n_ranks / std::max(1, on_node));
+    if (node_bytes > 0 && bytes > available)
+      {
+        std::ostringstream m;
+        m.precision(3);
+        m << "Solver/Global refinements = " << refinements << " does not fit in memory: "
+          << coarse << " coarse cells refined " << refinements << " times are " << cells
+          << " cells, about " << dofs << " DoFs, which need at least " << bytes / 1e9
+          << " GB, and the run has " << available / 1e9
+          << " GB; lower Global refinements (each step multiplies the mesh by "
+          << (1u << dim) << ") or the coarse cells, or run on more nodes";
+        throw granflow::InputError(m.str());
+      }
   }
 } // namespace
 
@@ -159,30 +242,42 @@ int main(int argc, char **argv)
       // checks; the others have checked what granflow can check here.
       const bool scene_checks = scene == "dpm_chute" || scene == "dpm_plate_shear" ||
                                 scene == "dpm_split_bottom";
+      check_mesh_fits_memory(prm, scene, comm);
       if (!scene_checks)
         inputs_checked();
-      if (scene == "couette")
-        run_couette(prm, comm);
-      else if (scene == "split_bottom")
-        run_split_bottom(prm, comm);
-      else if (scene == "chute")
-        run_chute(prm, comm);
-      else if (scene == "dpm_chute")
-        run_dpm_chute(prm, file, comm);
-      else if (scene == "chute_intruders" || scene == "plane_shear_intruders")
+      try
         {
-          // Closed-form base flows, serial; on several ranks only rank 0 runs.
-          if (root)
-            (scene == "chute_intruders" ? run_chute_intruders : run_plane_shear_intruders)(prm);
+          if (scene == "couette")
+            run_couette(prm, comm);
+          else if (scene == "split_bottom")
+            run_split_bottom(prm, comm);
+          else if (scene == "chute")
+            run_chute(prm, comm);
+          else if (scene == "dpm_chute")
+            run_dpm_chute(prm, file, comm);
+          else if (scene == "chute_intruders" || scene == "plane_shear_intruders")
+            {
+              // Closed-form base flows, serial; on several ranks only rank 0 runs.
+              if (root)
+                (scene == "chute_intruders" ? run_chute_intruders : run_plane_shear_intruders)(prm);
+            }
+          else if (scene == "dpm_plate_shear")
+            run_dpm_plate_shear(prm, file, comm);
+          else if (scene == "dpm_split_bottom")
+            {
+              if (dealii::Utilities::MPI::n_mpi_processes(comm) > 1)
+                throw InputError("the dpm_split_bottom scene (a rotationally periodic wedge) runs on "
+                                 "one rank");
+              run_dpm_split_bottom(prm, file);
+            }
         }
-      else if (scene == "dpm_plate_shear")
-        run_dpm_plate_shear(prm, file, comm);
-      else if (scene == "dpm_split_bottom")
+      catch (const std::invalid_argument &)
         {
-          if (dealii::Utilities::MPI::n_mpi_processes(comm) > 1)
-            throw InputError("the dpm_split_bottom scene (a rotationally periodic wedge) runs on "
-                             "one rank");
-          run_dpm_split_bottom(prm, file);
+          // A scene that checks its inputs as it runs refused them: the
+          // record of the folder's results is put back.
+          if (!scene_checks)
+            folder.restore_previous_record();
+          throw;
         }
       folder.mark_complete();
       return 0;
@@ -196,6 +291,24 @@ int main(int argc, char **argv)
           e.print_info(std::cerr);
           std::cerr << std::endl;
         }
+      return 1;
+    }
+  catch (const std::bad_alloc &)
+    {
+      std::cerr << "granflow: error: out of memory (on rank "
+                << dealii::Utilities::MPI::this_mpi_process(comm)
+                << "): lower Solver/Global refinements or the coarse cells (continuum), "
+                   "Particles/Number (DPM), or run on more nodes"
+                << std::endl;
+      return 1;
+    }
+  catch (const std::filesystem::filesystem_error &e)
+    {
+      // Its what() names the operation; the paths said plainly.
+      if (root)
+        std::cerr << "granflow: error: " << e.code().message() << ": " << e.path1().string()
+                  << (e.path2().empty() ? std::string() : " -> " + e.path2().string()) << " ("
+                  << e.what() << ")" << std::endl;
       return 1;
     }
   catch (const std::exception &e)

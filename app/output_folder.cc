@@ -202,7 +202,13 @@ namespace granflow
       try
         {
           std::error_code ec;
-          fs::remove(dir_ + "/" + complete_marker, ec);
+          const std::string record = dir_ + "/parameters.prm",
+                            marker = dir_ + "/" + complete_marker;
+          if ((had_record_ = fs::exists(record, ec)))
+            old_record_ = read_all(record);
+          if ((had_marker_ = fs::exists(marker, ec)))
+            old_marker_ = read_all(marker);
+          fs::remove(marker, ec);
           // Whole or not at all: a record cut short would repeat another run.
           dem::write_file_atomically(dir_ + "/parameters.prm", record_);
         }
@@ -228,6 +234,27 @@ namespace granflow
           error = e.what();
         }
     throw_on_all_ranks(error, comm_);
+  }
+
+  void OutputFolder::restore_previous_record() noexcept
+  {
+    if (!root_ || !accepted_)
+      return;
+    try
+      {
+        std::error_code ec;
+        if (had_record_)
+          dem::write_file_atomically(dir_ + "/parameters.prm", old_record_);
+        else
+          fs::remove(dir_ + "/parameters.prm", ec);
+        if (had_marker_)
+          dem::write_file_atomically(dir_ + "/" + complete_marker, old_marker_);
+      }
+    catch (const std::exception &e)
+      {
+        std::cerr << "granflow: could not restore " << dir_ << "/parameters.prm: " << e.what()
+                  << std::endl;
+      }
   }
 
   void inputs_checked()

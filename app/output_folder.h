@@ -40,6 +40,10 @@ namespace granflow
     void accept_inputs();
     /// Collective: the run has ended well; writes OUTPUT/run_complete.
     void mark_complete();
+    /// Rank 0, after accept_inputs(): a scene that checks its inputs only as
+    /// it runs (the continuum ones) refused them; parameters.prm and the
+    /// finished-run marker are put back as they were.
+    void restore_previous_record() noexcept;
 
     /// The marker of a finished run, and the lock file.
     static constexpr const char *complete_marker = "run_complete";
@@ -52,6 +56,9 @@ namespace granflow
     bool accepted_ = false;
     int lock_fd_ = -1;
     std::string record_;
+    /// What accept_inputs() replaced (rank 0): the old record and marker.
+    bool had_record_ = false, had_marker_ = false;
+    std::string old_record_, old_marker_;
   };
 
   /// The scene's inputs have all been checked: calls accept_inputs() of the

@@ -7,10 +7,10 @@ folder intact, byte for byte.
 usage: fault_suite.py CASE GRANFLOW MPIEXEC SCENES_DIR STATE_FILE WORK_DIR
 
 CASE: protected_folder, lock, record_kept, checkpoint_kept, failed_write,
-truncated_data, atoms_outside_box, time_step, restart_physics, rank_count.
-Every case but rank_count runs the dpm_chute scene from STATE_FILE (the
-flowing chute state, ~6000 spheres) for a few hundred steps on one rank
-(~1 s per run)."""
+truncated_data, atoms_outside_box, time_step, restart_physics, rank_count,
+continuum_inputs. The DPM cases run the dpm_chute scene from STATE_FILE
+(the flowing chute state, ~6000 spheres) for a few hundred steps (~1 s per
+run; rank_count also on 2 ranks); continuum_inputs a 3 s couette run."""
 import fcntl
 import os
 import shutil
@@ -258,6 +258,20 @@ elif case == "rank_count":
     refused(rc, err, two + ".rank0", "one rank's file")
     check(rc not in (-11, 139), "no segmentation fault")
     intact(before, e)
+
+elif case == "continuum_inputs":
+    # A continuum scene (couette, ~3 s): a mesh that cannot fit in memory,
+    # and an input the scene itself refuses once running; the record and the
+    # finished run's marker stay as they were.
+    couette = [granflow, os.path.join(scenes, "couette.prm"), "--set", "Output/Directory=" + d]
+    run(couette, True)
+    before = files(d)
+    rc, err = run(couette + ["--overwrite", "--set", "Solver/Global refinements=11"], False)
+    refused(rc, err, "Solver/Global refinements = 11", "does not fit in memory", "GB")
+    intact(before, d)
+    rc, err = run(couette + ["--overwrite", "--set", "Geometry/Inner radius=0.2"], False)
+    refused(rc, err, "Inner radius")
+    intact(before, d)
 
 else:
     sys.exit("unknown case " + case)
