@@ -7,6 +7,8 @@
 #include "intruder/paths_vtp.h"
 #include "scene_input.h"
 
+#include "dem/output_check.h"
+
 #include <deal.II/base/function_parser.h>
 #include <deal.II/base/parameter_handler.h>
 #include <deal.II/base/utilities.h>
@@ -632,8 +634,10 @@ namespace granflow
               else
                 out << ",nan,nan,nan,nan,nan,nan\n";
             }
+        close_checked(out, dir + "/intruders.csv"); // a full disk names the file
         std::ofstream ev(dir + "/intruders_events.csv");
         write_events_csv(ev, trs);
+        close_checked(ev, dir + "/intruders_events.csv");
       }
       if (paths)
         {
@@ -675,6 +679,7 @@ namespace granflow
                       << ", lag_x " << b.lag.x;
           std::cout << '\n';
         }
+      close_checked(sum, dir + "/intruders_summary.csv");
       std::cout << "  files: " << dir
                 << "/{intruders.csv, intruders_events.csv, intruders_summary.csv"
                 << (paths ? ", intruder_paths.pvd" : "") << "}" << std::endl;

@@ -3,6 +3,8 @@
 #include "flow_solver.h"
 #include "rheology_parameters.h"
 
+#include "dem/output_check.h"
+
 #include <deal.II/base/function.h>
 #include <deal.II/base/mpi.h>
 #include <deal.II/base/parameter_handler.h>
@@ -252,6 +254,8 @@ namespace granflow
             << l2_rel_unr << ',' << profile.back().u[0] << ','
             << reference.velocity(setup.depth) << ',' << profile[n / 2].I << ','
             << solver.total_wall_time() << '\n';
+        close_checked(csv, dir + "/profile.csv"); // a full disk names the file
+        close_checked(sum, dir + "/summary.csv");
         std::cout << "Chute (" << rheology->name() << ", theta = "
                   << setup.inclination * 180. / M_PI << " deg, h = " << setup.depth
                   << "): surface velocity " << profile.back().u[0] << " (depth profile "

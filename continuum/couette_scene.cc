@@ -5,6 +5,8 @@
 #include "flow_solver.h"
 #include "rheology_parameters.h"
 
+#include "dem/output_check.h"
+
 #include <deal.II/base/function.h>
 #include <deal.II/base/mpi.h>
 #include <deal.II/base/parameter_handler.h>
@@ -398,6 +400,8 @@ namespace granflow
             << solver.total_wall_time() << ',' << l2_rel << ',' << max_err[0] / wall_speed << ','
             << l2_rel_unr << ',' << max_err[1] / wall_speed << ',' << l2_gdot << ',' << l2_eta
             << ',' << ill_posed << '\n';
+        close_checked(csv, dir + "/profile.csv"); // a full disk names the file
+        close_checked(sum, dir + "/summary.csv");
 
         std::cout << "Couette (" << (f == Formulation::axisymmetric ? "axisymmetric" : "planar")
                   << ", " << rheology->name() << ", eps_hat = " << settings.eps_hat

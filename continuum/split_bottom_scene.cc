@@ -8,6 +8,8 @@
 
 #include "coupling/split_bottom_intruders.h"
 
+#include "dem/output_check.h"
+
 #include <deal.II/base/function.h>
 #include <deal.II/base/mpi.h>
 #include <deal.II/base/parameter_handler.h>
@@ -274,6 +276,8 @@ namespace granflow
                                " cells, " + std::to_string(solver.n_dofs()) + " DoFs, " +
                                std::to_string(solver.total_wall_time()) + " s");
       }
+    if (root)
+      close_checked(history, dir + "/mesh_convergence.csv"); // a full disk names the file
 
     // Intruders in the converged base flow: every rank integrates the same
     // intruders in the same order (collective evaluations), rank 0 writes.

@@ -1,5 +1,7 @@
 #include "split_bottom_setup.h"
 
+#include "dem/output_check.h"
+
 #include <deal.II/base/parameter_handler.h>
 #include <deal.II/base/utilities.h>
 
@@ -134,6 +136,8 @@ namespace granflow
                 << f.residual_asymmetric << ',' << f.n_points << ',' << to_string(f.status)
                 << ',' << f.omega_min << ',' << f.omega_max << '\n';
       }
+    close_checked(csv, dir + "/omega_profiles.csv"); // a full disk names the file
+    close_checked(fit_csv, dir + "/band_fits.csv");
 
     const auto why = [](const ShearBandFit &f) {
       std::ostringstream o;

@@ -3,6 +3,8 @@
 #include "intruder/output.h"
 #include "intruder/paths_vtp.h"
 
+#include "dem/output_check.h"
+
 #include <deal.II/base/mpi.h>
 #include <deal.II/base/parameter_handler.h>
 #include <deal.II/base/timer.h>
@@ -255,6 +257,7 @@ namespace granflow::coupling
               out << line << ',' << std::hypot(tr.samples[k].x.x, tr.samples[k].x.y) << ','
                   << th[k] << '\n';
           }
+        close_checked(out, directory + "/intruders.csv"); // a full disk names the file
         std::ostringstream ev;
         ev << std::setprecision(12);
         write_events_csv(ev, res.trajectories);
@@ -267,6 +270,7 @@ namespace granflow::coupling
           if (std::getline(ev_lines, line))
             ev_out << line << ',' << std::hypot(tr.samples.back().x.x, tr.samples.back().x.y)
                    << ',' << unwrapped_theta(tr).back() << '\n';
+        close_checked(ev_out, directory + "/intruders_events.csv");
         write_annulus_paths_vtp(directory + "/intruder_paths.vtp", res.trajectories);
         intruder::write_paths_pvd(directory + "/intruder_paths.pvd", "intruder_paths.vtp");
       }

@@ -1,5 +1,7 @@
 #include "paths_vtp.h"
 
+#include "dem/output_check.h"
+
 #include <fstream>
 #include <functional>
 #include <iomanip>
@@ -67,6 +69,7 @@ namespace granflow::intruder
     for (const auto &tr : trs)
       out << (offset += tr.samples.size()) << ' ';
     out << "\n</DataArray>\n</Lines>\n</Piece>\n</PolyData>\n</VTKFile>\n";
+    close_checked(out, file); // a full disk names the file
   }
 
   void write_paths_pvd(const std::string &file, const std::string &vtp_file_name)
@@ -77,5 +80,6 @@ namespace granflow::intruder
     pvd << "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n"
            "<Collection>\n<DataSet timestep=\"0\" part=\"0\" file=\""
         << vtp_file_name << "\"/>\n</Collection>\n</VTKFile>\n";
+    close_checked(pvd, file);
   }
 } // namespace granflow::intruder

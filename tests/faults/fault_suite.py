@@ -272,6 +272,14 @@ elif case == "continuum_inputs":
     rc, err = run(couette + ["--overwrite", "--set", "Geometry/Inner radius=0.2"], False)
     refused(rc, err, "Inner radius")
     intact(before, d)
+    # A full disk under a result file of the continuum scene.
+    e = os.path.join(work, "full")
+    os.makedirs(e)
+    os.symlink("/dev/full", os.path.join(e, "profile.csv"))
+    rc, err = run([granflow, os.path.join(scenes, "couette.prm"), "--set", "Output/Directory=" + e],
+                  False)
+    refused(rc, err, os.path.join(e, "profile.csv"), "failed")
+    check(not os.path.exists(os.path.join(e, "run_complete")), "no run_complete after it")
 
 else:
     sys.exit("unknown case " + case)
