@@ -281,8 +281,8 @@ namespace granflow
            {"Plates/Velocity", q.plate_velocity, k.plate_velocity},
            {"Plates/Pressure", q.plate_pressure, k.plate_pressure}},
           restart_from);
+        inputs_checked(); // every rank alike; the results start here
       }
-    inputs_checked(); // every rank alike; the results start here
 
     std::function<std::shared_ptr<dem::ParticleExchange>()> make_exchange;
     if (n_ranks > 1)
@@ -345,7 +345,8 @@ namespace granflow
       }
     else
       {
-        cell_ptr = std::make_unique<dem::PlateShearCell>(q);
+        cell_ptr = std::make_unique<dem::PlateShearCell>(q); // its own checks (intruders)
+        inputs_checked(); // every rank alike; the results start here
         if (n_ranks > 1)
           cell_ptr->distribute(make_exchange);
         if (root)
