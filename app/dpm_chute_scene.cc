@@ -214,7 +214,8 @@ namespace granflow
       const unsigned int n_ranks = dealii::Utilities::MPI::n_mpi_processes(comm);
       const std::string file = dem::checkpoint_file_to_restart(
         s.restart_from, dealii::Utilities::MPI::this_mpi_process(comm), n_ranks);
-      const dem::DemSystem sys = dem::read_checkpoint(file);
+      const dem::DemSystem sys =
+        read_restart_checkpoint(file, [&] { return dem::read_checkpoint(file); });
       if (sys.awaits_parallel_restore() && n_ranks == 1)
         throw std::invalid_argument(
           "Particles/Restart from: " + s.restart_from +
@@ -327,7 +328,7 @@ namespace granflow
     if (s.restart_from.empty())
       for (const auto &spec : dealii::Utilities::split_string_list(prm.get("Intruders"), ';'))
         if (!spec.empty())
-          s.intruders.push_back(dem::parse_intruder_spec(spec));
+          s.intruders.push_back(parse_intruder_entry(spec));
     prm.leave_subsection();
     prm.enter_subsection("Measurements");
     s.measurements.sample_interval    = prm.get_integer("Sample interval");
@@ -399,6 +400,10 @@ namespace granflow
       }
     if (!s.restart_from.empty())
       check_restart(s, comm);
+    if (!s.checkpoint.path.empty())
+      check_output_file_folder("Checkpoint/File", s.checkpoint.path);
+    if (!s.state_file.empty())
+      check_output_file_folder("Output/State file", s.state_file);
     // Intruders against the layer they start in: here if that is the data
     // file's or the generated bed's unsettled one, after the spin-up if that
     // makes it (the spin-up writes files first).

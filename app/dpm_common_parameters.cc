@@ -67,6 +67,29 @@ namespace granflow
       }
   }
 
+  void check_output_file_folder(const std::string &entry, const std::string &path)
+  {
+    namespace fs = std::filesystem;
+    const fs::path folder = fs::path(path).parent_path();
+    std::error_code ec;
+    if (!folder.empty() && !fs::is_directory(folder, ec))
+      throw std::invalid_argument(entry + ": the folder " + folder.string() + " of " + path +
+                                  " does not exist (a relative path is relative to "
+                                  "Output/Directory)");
+  }
+
+  dem::IntruderSpec parse_intruder_entry(const std::string &spec)
+  {
+    try
+      {
+        return dem::parse_intruder_spec(spec);
+      }
+    catch (const std::exception &e)
+      {
+        throw std::invalid_argument("Intruders/Intruders: '" + spec + "': " + e.what());
+      }
+  }
+
   void check_restart_entries(const std::vector<RestartEntry> &entries,
                              const std::string &checkpoint, double tolerance)
   {

@@ -7,6 +7,7 @@
 #define GRANFLOW_APP_DPM_COMMON_PARAMETERS_H
 
 #include "dem/contact_parameters.h"
+#include "dem/intruder.h"
 
 #include <cstdint>
 #include <string>
@@ -75,6 +76,33 @@ namespace granflow
   inline double resolved_dt(const dem::ContactParameters &c)
   {
     return c.time_step > 0.0 ? c.time_step : c.contact_duration / 50.0;
+  }
+
+  /// Refuses an output file (entry `entry`, e.g. Checkpoint/File) whose
+  /// folder does not exist once the output folder is there: found before
+  /// the run, not at its first checkpoint hours later.
+  void check_output_file_folder(const std::string &entry, const std::string &path);
+
+  /// parse_intruder_spec with the entry (Intruders/Intruders) in its errors.
+  dem::IntruderSpec parse_intruder_entry(const std::string &spec);
+
+  /// A restart's checkpoint read with "Particles/Restart from: " before its
+  /// errors (a file that is no checkpoint, a damaged one).
+  template <typename Read> auto read_restart_checkpoint(const std::string &path, Read &&read)
+  {
+    try
+      {
+        return read();
+      }
+    catch (const std::invalid_argument &)
+      {
+        throw;
+      }
+    catch (const std::exception &e)
+      {
+        throw std::invalid_argument("Particles/Restart from: " + path +
+                                    " cannot be continued: " + e.what());
+      }
   }
 
   /// An entry of a restarted run and the value its checkpoint holds.

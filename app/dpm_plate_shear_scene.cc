@@ -205,7 +205,7 @@ namespace granflow
     prm.enter_subsection("Intruders");
     for (const auto &spec : dealii::Utilities::split_string_list(prm.get("Intruders"), ';'))
       if (!spec.empty())
-        q.intruders.push_back(dem::parse_intruder_spec(spec));
+        q.intruders.push_back(parse_intruder_entry(spec));
     q.exclusion_distance = prm.get_double("Exclusion distance");
     q.insert_intruders_after_settling = prm.get("Insert intruders") == "after settling";
     prm.leave_subsection();
@@ -254,13 +254,15 @@ namespace granflow
         "Particles/Dimension = 2: the 2D (disk) plate-shear cell runs on one MPI rank only "
         "(the z-slab decomposition needs a box periodic in x and y; the disks' box is one "
         "particle thick and not periodic in y); run it without mpirun or with -np 1");
+    if (checkpoint_every > 0)
+      check_output_file_folder("Checkpoint/File", checkpoint_path);
     // A restart continues its checkpoint's physics: refuse entries that
     // would silently not apply, and a checkpoint of another rank count.
     dem::PlateShearRestart restart;
     if (!restart_from.empty())
       {
-        restart = dem::read_plate_checkpoint(
-          dem::checkpoint_file_to_restart(restart_from, rank, n_ranks), o);
+        const std::string file = dem::checkpoint_file_to_restart(restart_from, rank, n_ranks);
+        restart = read_restart_checkpoint(file, [&] { return dem::read_plate_checkpoint(file, o); });
         if (restart.cell->system().awaits_parallel_restore() && n_ranks == 1)
           throw std::invalid_argument(
             "Particles/Restart from: " + restart_from +

@@ -192,10 +192,15 @@ namespace granflow
       throw std::invalid_argument("Measurements/Start step must be below Particles/Steps");
 
     fs::create_directories(dir);
+    if (checkpoint_every > 0)
+      check_output_file_folder("Checkpoint/File", checkpoint_path);
     std::unique_ptr<dem::SplitBottomWedge> cell;
     if (!restart_from.empty())
       {
-        cell = dem::SplitBottomWedge::read_checkpoint(restart_from, o.shear_steps);
+        cell = read_restart_checkpoint(restart_from, [&] {
+          return dem::SplitBottomWedge::read_checkpoint(
+            dem::checkpoint_file_to_restart(restart_from, 0, 1), o.shear_steps);
+        });
         std::cout << "split-bottom wedge: restarted from " << restart_from << " at step "
                   << cell->steps_done() << std::endl;
       }

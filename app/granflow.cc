@@ -140,6 +140,7 @@ int main(int argc, char **argv)
   dealii::Utilities::MPI::MPI_InitFinalize mpi(argc, argv, 1);
   const MPI_Comm comm = MPI_COMM_WORLD;
   const bool     root = dealii::Utilities::MPI::this_mpi_process(comm) == 0;
+  std::string    output_dir; // named in the messages of I/O errors without a path
   try
     {
       std::string              file, print_scene, format;
@@ -212,6 +213,7 @@ int main(int argc, char **argv)
       prm.enter_subsection("Output");
       const std::string dir = prm.get("Directory");
       prm.leave_subsection();
+      output_dir = dir;
       // The record as read, before a scene's own reading touches anything.
       std::ostringstream record;
       write_parameter_record(prm, file, record);
@@ -288,7 +290,15 @@ int main(int argc, char **argv)
       if (root)
         {
           std::cerr << "granflow: error: ";
-          e.print_info(std::cerr);
+          // deal.II's ExcIO (a failed VTU write) names no file and explains
+          // at length what it might be: say where instead.
+          const std::string name = e.get_exc_name();
+          if (!output_dir.empty() && name.find("ExcIO") != std::string::npos)
+            std::cerr << "an input/output error (deal.II " << name
+                      << ") while writing into Output/Directory " << output_dir
+                      << ": is the disk full, or the folder not writable?";
+          else
+            e.print_info(std::cerr);
           std::cerr << std::endl;
         }
       return 1;

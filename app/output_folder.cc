@@ -147,6 +147,8 @@ namespace granflow
     if (root_)
       try
         {
+          if (dir_.empty())
+            throw InputError("Output/Directory is empty: set it to the folder of the results");
           std::error_code ec;
           fs::create_directories(dir_, ec);
           if (ec || !fs::is_directory(dir_))

@@ -82,7 +82,14 @@ void write_header(BinaryWriter &w)
 
 void read_header(BinaryReader &r)
 {
-  r.tag("GFDEMCKP");
+  try
+    {
+      r.tag("GFDEMCKP");
+    }
+  catch (const CheckpointError &)
+    {
+      r.fail("not a granflow checkpoint (it does not start with GFDEMCKP)");
+    }
   if (r.value<std::uint32_t>() != format_version)
     r.fail("unsupported format version");
   if (r.value<std::uint32_t>() != endian_marker)
@@ -147,6 +154,10 @@ std::string checkpoint_file_to_restart(const std::string &path, unsigned int ran
   unsigned int written = 0; // rank files of a parallel checkpoint
   while (fs::exists(path + ".rank" + std::to_string(written), ec))
     ++written;
+  if (fs::is_directory(path, ec))
+    throw std::invalid_argument("Particles/Restart from: " + path +
+                                " is a folder; name the checkpoint file in it (e.g. " + path +
+                                "/checkpoint.bin)");
   const bool serial = fs::exists(path, ec);
   const auto ranks = [](unsigned int n) {
     return std::to_string(n) + (n == 1 ? " rank" : " ranks");

@@ -1,6 +1,7 @@
 #include "dem/lammps_data.h"
 
 #include <algorithm>
+#include <filesystem>
 #include <fstream>
 #include <iomanip>
 #include <numeric>
@@ -47,6 +48,9 @@ std::string trim(const std::string &s)
 
 LammpsData read_lammps_data(const std::string &path)
 {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec))
+    throw std::runtime_error("granflow::dem: " + path + " is a folder, not a LAMMPS data file");
   std::ifstream in(path);
   if (!in)
     throw std::runtime_error("granflow::dem: cannot open LAMMPS data file " + path);

@@ -8,7 +8,7 @@ usage: fault_suite.py CASE GRANFLOW MPIEXEC SCENES_DIR STATE_FILE WORK_DIR
 
 CASE: protected_folder, lock, record_kept, checkpoint_kept, failed_write,
 truncated_data, atoms_outside_box, time_step, restart_physics, rank_count,
-continuum_inputs. The DPM cases run the dpm_chute scene from STATE_FILE
+continuum_inputs, messages. The DPM cases run the dpm_chute scene from STATE_FILE
 (the flowing chute state, ~6000 spheres) for a few hundred steps (~1 s per
 run; rank_count also on 2 ranks); continuum_inputs a 3 s couette run."""
 import fcntl
@@ -280,6 +280,33 @@ elif case == "continuum_inputs":
                   False)
     refused(rc, err, os.path.join(e, "profile.csv"), "failed")
     check(not os.path.exists(os.path.join(e, "run_complete")), "no run_complete after it")
+    # ... and under a VTU deal.II writes (its ExcIO names no file).
+    v = os.path.join(work, "vtu")
+    os.makedirs(v)
+    os.symlink("/dev/full", os.path.join(v, "solution_0.0.vtu"))
+    rc, err = run([granflow, os.path.join(scenes, "couette.prm"), "--set", "Output/Directory=" + v],
+                  False)
+    refused(rc, err, "Output/Directory " + v, "disk full")
+
+elif case == "messages":
+    # Inputs refused before the run, each message naming the entry to fix.
+    chute_state = os.path.dirname(state)
+    cases = [
+        (["Output/Directory="], None, ["Output/Directory is empty"]),
+        ([], chute_state, ["Particles/Data file", "is a folder"]),
+        (["Particles/Restart from=" + state], None,
+         ["Particles/Restart from", "not a granflow checkpoint"]),
+        (["Particles/Restart from=" + chute_state], None, ["Particles/Restart from", "is a folder"]),
+        (["Intruders/Intruders=S=2,mode=sideways"], None, ["Intruders/Intruders", "sideways"]),
+        (["Checkpoint/File=" + os.path.join(work, "none", "c.bin")], None,
+         ["Checkpoint/File", os.path.join(work, "none")]),
+        (["Output/State file=" + os.path.join(work, "none", "s.data")], None,
+         ["Output/State file", os.path.join(work, "none")]),
+    ]
+    for sets, data, names in cases:
+        rc, err = run(chute(d, *sets, data=data), False)  # a later --set wins
+        refused(rc, err, *names)
+        check(not os.path.exists(os.path.join(d, "parameters.prm")), "no parameters.prm written")
 
 else:
     sys.exit("unknown case " + case)
