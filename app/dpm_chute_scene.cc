@@ -358,6 +358,18 @@ namespace granflow
     if (!(s.chute.contact_duration > 0.))
       throw std::invalid_argument("Contact/Contact duration must be positive");
     check_time_step(s.chute.time_step, s.chute.contact_duration);
+    if (!(s.chute.max_overlap_fraction > 0.))
+      throw std::invalid_argument("Particles/Max overlap fraction must be positive (the overlap "
+                                  "over radius at which a step counts as blown up; 0.1 is usual)");
+    // A run whose measurements start after its end has no intruder results
+    // (a restart measures as its checkpoint says).
+    if (s.restart_from.empty() && !s.intruders.empty() &&
+        s.measurements.start_step >= s.n_steps)
+      throw std::invalid_argument(
+        "Measurements/Start step = " + std::to_string(s.measurements.start_step) +
+        " is not below Particles/Steps = " + std::to_string(s.n_steps) +
+        ": the intruders would not be measured at all (intruders.csv of NaNs); lower the start "
+        "step or run longer");
     const bool generated = s.data_file.empty() && s.restart_from.empty(); // before it is read
     const std::uint64_t spin_up_steps =
       !s.restart_from.empty() ? 0 : spin_up_entry >= 0 ? spin_up_entry : generated ? 100000 : 0;

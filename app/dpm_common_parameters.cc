@@ -146,6 +146,9 @@ namespace granflow
     if (!(c.contact.contact_duration > 0.0))
       throw std::invalid_argument("Contact/Contact duration must be positive");
     check_time_step(c.contact.time_step, c.contact.contact_duration);
+    if (!(c.contact.max_overlap_fraction > 0.0))
+      throw std::invalid_argument("Particles/Max overlap fraction must be positive (the overlap "
+                                  "over radius at which a step counts as blown up; 0.1 is usual)");
     return c;
   }
 

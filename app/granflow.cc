@@ -39,6 +39,9 @@ namespace
          "                (all entries with their defaults and documentation; prm, the\n"
          "                default: a parameter file to start a scene from; json: each\n"
          "                entry's value, default, documentation and pattern, for tools)\n"
+         "       granflow SCENE.prm [--set ...]... --print-resolved\n"
+         "                (the resolved parameters a run would write to OUTPUT/parameters.prm,\n"
+         "                to stdout; nothing runs and nothing is written)\n"
          "       granflow --version   (version, git commit and deal.II version)\n"
          "scenes: couette, split_bottom, chute, dpm_chute, dpm_plate_shear, dpm_split_bottom,\n"
          "        chute_intruders, plane_shear_intruders\n"
@@ -147,6 +150,7 @@ int main(int argc, char **argv)
       std::vector<std::string> overrides;
       const char *overwrite_env = std::getenv("GRANFLOW_OVERWRITE");
       bool overwrite = overwrite_env && std::string(overwrite_env) == "1";
+      bool print_resolved = false;
       for (int i = 1; i < argc; ++i)
         {
           const std::string a = argv[i];
@@ -165,6 +169,8 @@ int main(int argc, char **argv)
             }
           if (a == "--overwrite")
             overwrite = true;
+          else if (a == "--print-resolved")
+            print_resolved = true;
           else if (a == "--set" && i + 1 < argc)
             overrides.push_back(argv[++i]);
           else if (a.rfind("--set=", 0) == 0)
@@ -210,6 +216,13 @@ int main(int argc, char **argv)
       declare_scene(prm, scene);
       read_scene(prm, file, overrides);
 
+      if (print_resolved)
+        {
+          // What OUTPUT/parameters.prm would hold; nothing runs or is written.
+          if (root)
+            write_parameter_record(prm, file, std::cout);
+          return 0;
+        }
       prm.enter_subsection("Output");
       const std::string dir = prm.get("Directory");
       prm.leave_subsection();

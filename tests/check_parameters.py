@@ -13,8 +13,8 @@ user needs"):
 3. Old names still read: each rename of app/parameter_aliases.cc, written
    with its old name in a .prm file and in --set, is accepted with the rename
    message and resolves (OUTPUT/parameters.prm) to the same value under the
-   new name. The scene is stopped by an invalid entry that its run checks
-   before any work, after the resolved parameters are written.
+   new name (granflow SCENE.prm --print-resolved: the parameters a run would
+   write to OUTPUT/parameters.prm, without running).
 
 usage: check_parameters.py GRANFLOW SOURCE_DIR SCRATCH_DIR
 Prints PASS (and exits 0) when every check holds; otherwise names each
@@ -53,19 +53,6 @@ SYNONYMS = {
 # Substrings that mark a synonym anywhere in a name ("Insertion packing
 # fraction"): the concept is the solids fraction.
 SYNONYM_PARTS = {"packing fraction": "solids fraction", "solid fraction": "solids fraction"}
-
-# An entry of each scene that its run refuses before any work (after
-# granflow has written OUTPUT/parameters.prm).
-STOP = {
-    "couette": ["Driving/Inner angular velocity=0"],
-    "split_bottom": ["Geometry/Fill height=0"],
-    "chute": ["Geometry/Inclination=0"],
-    "dpm_chute": ["Contact/Restitution=0"],
-    "dpm_plate_shear": ["Plates/Pressure=0"],
-    "dpm_split_bottom": ["Particles/Steps=10", "Measurements/Start step=20"],
-    "chute_intruders": ["Intruders/Intruders="],
-    "plane_shear_intruders": ["Intruders/Intruders="],
-}
 
 failures = []
 
@@ -221,8 +208,7 @@ def main():
                 cmd = [granflow, prm, "--set", "Output/Directory=" + out]
                 if how == "set":
                     cmd += ["--set", f"{old_path}={value}"]
-                for st in STOP[scene]:
-                    cmd += ["--set", st]
+                cmd.append("--print-resolved")
                 r = run(cmd)
                 where = (f"line {line_no} of {prm}" if how == "prm" else
                          f"--set '{old_path}={value}'")
@@ -231,12 +217,13 @@ def main():
                 if message not in r.stderr.splitlines():
                     fail(f"{scene}, {old_path} in {how}: no line '{message}' in stderr:\n"
                          f"{r.stderr.strip()}")
-                if r.returncode == 0:
-                    fail(f"{scene}: {' '.join(cmd)} ran instead of stopping at {STOP[scene]}")
-                resolved = os.path.join(out, "parameters.prm")
-                if not os.path.isfile(resolved):
-                    fail(f"{scene}, {old_path} in {how}: no {resolved}: {r.stderr.strip()}")
+                if r.returncode != 0 or os.path.exists(out):
+                    fail(f"{scene}: {' '.join(cmd)} exited {r.returncode} (or wrote {out}): "
+                         f"{r.stderr.strip()}")
                     continue
+                resolved = out + ".resolved.prm"
+                with open(resolved, "w") as f:
+                    f.write(r.stdout)
                 vals = read_resolved(resolved)
                 results[how] = vals.get(new_path)
                 if old_path in vals:

@@ -116,6 +116,7 @@ def main():
     copy = os.path.join(scene_dir, "dpm_chute.prm")
     shutil.copy(os.path.join(scenes, "dpm_chute.prm"), copy)
     short = ["--set", "Particles/Steps=10", "--set", "Checkpoint/Every=1000",
+             "--set", "Measurements/Start step=0",
              "--set", "Output/Snapshot every=0", "--set", "Output/Progress every=0"]
     cases = [("Particles/Data file", "data/state.data", "out_data"),
              ("Particles/Restart from", "state/checkpoint.bin", "out_restart")]
