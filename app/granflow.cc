@@ -12,7 +12,7 @@
 #include "parameter_record.h"
 #include "scene_input.h"
 
-#include "dem/binary_io.h"
+#include "dem/checkpoint.h"
 #include "dem/output_check.h"
 #include "version.h"
 
@@ -250,6 +250,10 @@ int main(int argc, char **argv)
           prm.leave_subsection(); // the scene has no restarts
         }
       OutputFolder folder(dir, comm, overwrite, continues, record.str());
+      // Replacing a folder's results on purpose: its later checkpoint, if
+      // any, goes aside rather than staying as the folder's checkpoint.
+      if (overwrite)
+        dem::set_later_checkpoint_policy(dem::LaterCheckpoint::moved_aside);
       if (root)
         std::cout << "granflow: scene " << scene << " from " << file << ", output in " << dir
                   << "/ (resolved parameters in " << dir << "/parameters.prm)" << std::endl;

@@ -107,6 +107,16 @@ std::uint64_t checkpoint_step(const std::string &path)
   return read_checkpoint(path).steps_done();
 }
 
+namespace
+{
+LaterCheckpoint later_checkpoint_policy = LaterCheckpoint::stays;
+}
+
+void set_later_checkpoint_policy(LaterCheckpoint policy)
+{
+  later_checkpoint_policy = policy;
+}
+
 std::string file_for_checkpoint(const std::string &path, std::uint64_t step)
 {
   // Per file and process: the step of the checkpoint another run left there
@@ -131,6 +141,16 @@ std::string file_for_checkpoint(const std::string &path, std::uint64_t step)
       {
         h.step = 0; // damaged: nothing a restart could continue
       }
+  if (first && h.step > step && later_checkpoint_policy == LaterCheckpoint::moved_aside)
+    {
+      const std::string kept = path + ".step" + std::to_string(h.step);
+      if (std::rename(path.c_str(), kept.c_str()) != 0)
+        throw CheckpointError("granflow::dem: cannot keep the later checkpoint " + path +
+                              " as " + kept + ": " + std::strerror(errno));
+      std::cerr << "granflow: " << path << " held a later checkpoint (step " << h.step
+                << ") of the run this one replaces: kept as " << kept << std::endl;
+      h.step = 0;
+    }
   if (!h.beside.empty())
     std::filesystem::remove(h.beside, ec); // superseded by the one written now
   h.beside.clear();

@@ -57,6 +57,18 @@ std::uint64_t checkpoint_step(const std::string &path);
 /// until the run passes the step of the one at `path`.
 std::string file_for_checkpoint(const std::string &path, std::uint64_t step);
 
+/// What file_for_checkpoint does with a later checkpoint at the path: it
+/// stays there (the default: a folder whose run was killed, whose command is
+/// run again), or, when the run replaces the folder's results on purpose
+/// (granflow --overwrite), it is moved aside to PATH.step<N> before the
+/// first write, so that the folder's checkpoint is this run's.
+enum class LaterCheckpoint
+{
+  stays,
+  moved_aside
+};
+void set_later_checkpoint_policy(LaterCheckpoint policy);
+
 /// Writes `text` to `path` atomically (tmp + fsync + rename), for result
 /// files rewritten during a run.
 void write_file_atomically(const std::string &path, const std::string &text);

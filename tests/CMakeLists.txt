@@ -155,7 +155,7 @@ foreach(bad "Contact/Restitution=0;Contact/Restitution must be in"
   add_test(NAME dpm_plate_shear_refuses_${name}
     COMMAND $<TARGET_FILE:granflow> ${PROJECT_SOURCE_DIR}/scenes/dpm_plate_shear_2d.prm
       --set "${setting}"
-      --set "Output/Directory=${CMAKE_CURRENT_BINARY_DIR}/test_output/dpm_plate_shear_bad")
+      --set "Output/Directory=${CMAKE_CURRENT_BINARY_DIR}/test_output/dpm_plate_shear_bad_${name}")
   set_tests_properties(dpm_plate_shear_refuses_${name} PROPERTIES TIMEOUT 60
     PASS_REGULAR_EXPRESSION "${expected}")
 endforeach()

@@ -98,9 +98,14 @@ if case == "protected_folder":
     intact(before, d)
     # A restart from the folder's own checkpoint continues it.
     run(chute(d, "Particles/Restart from=" + os.path.join(d, "checkpoint.bin"), steps=600), True)
-    # --overwrite replaces it.
-    run(chute(d, "--overwrite"), True)
+    # --overwrite replaces it; the checkpoint of the continued run (step
+    # 600) is later than the new run's: kept aside, not destroyed.
+    later = files(d)["checkpoint.bin"]
+    rc, err = run(chute(d, "--overwrite"), True)
     check(os.path.exists(os.path.join(d, "run_complete")), "--overwrite runs anew")
+    kept = os.path.join(d, "checkpoint.bin.step600")
+    check(os.path.exists(kept) and open(kept, "rb").read() == later and "kept as " + kept in err,
+          "the replaced run's later checkpoint is kept as checkpoint.bin.step600, with a message")
 
 elif case == "lock":
     run(chute(d), True)
