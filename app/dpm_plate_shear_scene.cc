@@ -22,6 +22,8 @@
 #include <iostream>
 #include <sstream>
 #include <stdexcept>
+#include <utility>
+#include <vector>
 
 namespace granflow
 {
@@ -131,6 +133,54 @@ namespace granflow
     {
       if (!ok)
         throw std::invalid_argument(message);
+    }
+
+    /// dem::validate with the entry a user sets in front of its message
+    /// (it names the cell's parameters, not the scene file's entries).
+    void validate_naming_entries(const dem::PlateShearParameters &q)
+    {
+      try
+        {
+          dem::validate(q);
+        }
+      catch (const std::invalid_argument &e)
+        {
+          const std::string prefix = "granflow::dem plate shear: ";
+          std::string what = e.what();
+          if (what.rfind(prefix, 0) == 0)
+            what.erase(0, prefix.size());
+          // First match wins: longer phrases before their parts.
+          static const std::vector<std::pair<std::string, std::string>> entries = {
+            {"intruder ", "Intruders/Intruders"},
+            {"length x", "Cell/Length x"},
+            {"length y", "Cell/Length y"},
+            {"exclusion distance", "Intruders/Exclusion distance"},
+            {"rough diameter ratio", "Particles/Rough diameter ratio"},
+            {"insertion solids fraction", "Particles/Insertion solids fraction"},
+            {"at least one bulk particle", "Particles/Number"},
+            {"dimension", "Particles/Dimension"},
+            {"polydispersity", "Particles/Polydispersity"},
+            {"diameter", "Particles/Particle diameter"},
+            {"density", "Particles/Particle density"},
+            {"gravity", "Cell/Gravity, Cell/Gravity angle"},
+            {"plate velocity", "Plates/Velocity"},
+            {"plate pressure", "Plates/Pressure"},
+            {"plate mass", "Plates/Mass"},
+            {"plate damping", "Plates/Damping"},
+            {"settling speed limit", "Plates/Settling speed limit"},
+            {"contact duration", "Contact/Contact duration"},
+            {"restitution", "Contact/Restitution"},
+            {"rolling friction", "Contact/Rolling friction"},
+            {"friction", "Contact/Friction"},
+            {"stiffness and damping ratios", "Contact/kt over kn, gammat over gamman"},
+            {"time step", "Particles/Time step"},
+            {"skin", "Particles/Skin"},
+            {"max overlap fraction", "Particles/Max overlap fraction"}};
+          for (const auto &[phrase, entry] : entries)
+            if (what.find(phrase) != std::string::npos)
+              throw std::invalid_argument(entry + ": " + what);
+          throw;
+        }
     }
   } // namespace
 
@@ -244,7 +294,7 @@ namespace granflow
       q.gravity.x = 0.0;
     if (std::fabs(q.gravity.z) < 1e-15 * g)
       q.gravity.z = 0.0;
-    dem::validate(q); // everything else (messages name the parameter)
+    validate_naming_entries(q); // everything else
 
     const unsigned int n_ranks = dealii::Utilities::MPI::n_mpi_processes(comm);
     const unsigned int rank    = dealii::Utilities::MPI::this_mpi_process(comm);

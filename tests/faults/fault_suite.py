@@ -312,6 +312,13 @@ elif case == "messages":
         rc, err = run(chute(d, *sets, data=data), False)  # a later --set wins
         refused(rc, err, *names)
         check(not os.path.exists(os.path.join(d, "parameters.prm")), "no parameters.prm written")
+    # The plate-shear cell's own checks, under the entries a user sets.
+    for setting, entry in (("Particles/Polydispersity=1.5", "Particles/Polydispersity"),
+                           ("Cell/Length x=2", "Cell/Length x")):
+        rc, err = run([granflow, os.path.join(scenes, "dpm_plate_shear_2d.prm"), "--set", setting,
+                       "--set", "Output/Directory=" + d], False)
+        refused(rc, err, entry + ": ")
+        check(not os.path.exists(os.path.join(d, "parameters.prm")), "no parameters.prm written")
 
 else:
     sys.exit("unknown case " + case)
