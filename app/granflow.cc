@@ -11,10 +11,9 @@
 #include "output_folder.h"
 #include "parameter_record.h"
 #include "scene_input.h"
+#include "version.h"
 
 #include "dem/checkpoint.h"
-#include "dem/output_check.h"
-#include "version.h"
 
 #include <deal.II/base/exceptions.h>
 #include <deal.II/base/mpi.h>
@@ -55,6 +54,7 @@ namespace
          "or the run continues a checkpoint of that folder (DPM: Particles/Restart from).\n"
          "A run locks its folder (OUTPUT/.granflow.lock): a second run into it is refused.\n";
   }
+
   /// The entry `name` of subsection path `sections` (empty if undeclared).
   std::string entry_or_empty(dealii::ParameterHandler &prm, const std::vector<std::string> &sections,
                              const std::string &name)
@@ -122,9 +122,9 @@ namespace
     const double node_bytes =
       static_cast<double>(::sysconf(_SC_PHYS_PAGES)) * static_cast<double>(::sysconf(_SC_PAGESIZE));
     const double available = node_bytes * std::max(1, n_ranks / std::max(1, on_node));
+    std::ostringstream m; // rank 0 decides: the nodes' memories may differ
     if (node_bytes > 0 && bytes > available)
       {
-        std::ostringstream m;
         m.precision(3);
         m << "Solver/Global refinements = " << refinements << " does not fit in memory: "
           << coarse << " coarse cells refined " << refinements << " times are " << cells
@@ -132,8 +132,8 @@ namespace
           << " GB, and the run has " << available / 1e9
           << " GB; lower Global refinements (each step multiplies the mesh by "
           << (1u << dim) << ") or the coarse cells, or run on more nodes";
-        throw granflow::InputError(m.str());
       }
+    granflow::throw_on_all_ranks(m.str(), comm);
   }
 } // namespace
 
