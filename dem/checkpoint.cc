@@ -182,6 +182,9 @@ std::string checkpoint_file_to_restart(const std::string &path, unsigned int ran
   const auto ranks = [](unsigned int n) {
     return std::to_string(n) + (n == 1 ? " rank" : " ranks");
   };
+  if (!serial && written == 0)
+    throw std::invalid_argument("Particles/Restart from: no checkpoint " + path + " (nor " +
+                                path + ".rank0 ... of a parallel run)");
   if (n_ranks == 1 && !serial && written > 0)
     throw std::invalid_argument(
       "Particles/Restart from: " + path + " was written by a parallel run on " + ranks(written) +
@@ -189,13 +192,9 @@ std::string checkpoint_file_to_restart(const std::string &path, unsigned int ran
   if (n_ranks > 1 && written != n_ranks)
     throw std::invalid_argument(
       "Particles/Restart from: " + path + " was written " +
-      (written > 0 ? "on " + ranks(written) :
-       serial      ? std::string("on one rank (no .rank<R> files)") :
-                     std::string("nowhere (no such file)")) +
+      (written > 0 ? "on " + ranks(written) : std::string("on one rank (no .rank<R> files)")) +
       ", this run has " + ranks(n_ranks) + "; restart a checkpoint on as many ranks as wrote it" +
-      (serial && written == 0 ? " (without mpirun)" : ""));
-  if (n_ranks == 1 && !serial)
-    throw std::invalid_argument("Particles/Restart from: no checkpoint " + path);
+      (written == 0 ? " (without mpirun)" : ""));
   return checkpoint_path_for(path, rank, n_ranks);
 }
 
