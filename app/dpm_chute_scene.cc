@@ -214,8 +214,14 @@ namespace granflow
       const unsigned int n_ranks = dealii::Utilities::MPI::n_mpi_processes(comm);
       const std::string file = dem::checkpoint_file_to_restart(
         s.restart_from, dealii::Utilities::MPI::this_mpi_process(comm), n_ranks);
-      const dem::DemSystem sys =
-        read_restart_checkpoint(file, [&] { return dem::read_checkpoint(file); });
+      dem::IntruderMonitor monitor;
+      bool                 has_monitor = false;
+      const dem::DemSystem sys = read_restart_checkpoint(file, [&] {
+        return dem::read_checkpoint(file, [&](dem::BinaryReader &in) {
+          monitor.load(in);
+          has_monitor = true;
+        });
+      });
       if (sys.awaits_parallel_restore() && n_ranks == 1)
         throw std::invalid_argument(
           "Particles/Restart from: " + s.restart_from +
@@ -255,6 +261,19 @@ namespace granflow
                              {"Contact/Friction", c.mu, pc.mu},
                              {"Particles/Time step (0: t_c/50)", dt, sys.settings().time_step}},
                             s.restart_from, 1e-4);
+      // The intruders are measured as the checkpoint's run measured them.
+      if (has_monitor)
+        {
+          const dem::MeasurementOptions &m = monitor.options(), &given = s.measurements;
+          check_restart_entries(
+            {{"Measurements/Sample interval", double(given.sample_interval), double(m.sample_interval)},
+             {"Measurements/Start step", double(given.start_step), double(m.start_step)},
+             {"Measurements/Profile bin width", given.profile_bin_width, m.profile_bin_width},
+             {"Measurements/Exclusion distance", given.exclusion_distance, m.exclusion_distance},
+             {"Measurements/Voronoi interval", double(given.voronoi_interval),
+              double(m.voronoi_interval)}},
+            s.restart_from);
+        }
     }
 
     /// An intruder placed above the flowing layer would fall onto it or fly
@@ -411,7 +430,19 @@ namespace granflow
         s.data_file.clear();
       }
     if (!s.restart_from.empty())
-      check_restart(s, comm);
+      {
+        // Each rank reads its own file: the first rank's refusal for all.
+        std::string refusal;
+        try
+          {
+            check_restart(s, comm);
+          }
+        catch (const std::invalid_argument &e)
+          {
+            refusal = e.what();
+          }
+        throw_if_any_rank(refusal, comm);
+      }
     if (!s.checkpoint.path.empty())
       check_output_file_folder("Checkpoint/File", s.checkpoint.path);
     if (!s.state_file.empty())

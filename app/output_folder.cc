@@ -128,6 +128,25 @@ namespace granflow
       throw InputError(m);
   }
 
+  void throw_if_any_rank(const std::string &message, MPI_Comm comm)
+  {
+    int rank = 0, n_ranks = 1;
+    MPI_Comm_rank(comm, &rank);
+    MPI_Comm_size(comm, &n_ranks);
+    if (n_ranks == 1)
+      return throw_on_all_ranks(message, comm);
+    int mine = message.empty() ? n_ranks : rank, first = n_ranks;
+    MPI_Allreduce(&mine, &first, 1, MPI_INT, MPI_MIN, comm);
+    if (first == n_ranks)
+      return;
+    std::string m = message;
+    unsigned long n = m.size();
+    MPI_Bcast(&n, 1, MPI_UNSIGNED_LONG, first, comm);
+    m.resize(n);
+    MPI_Bcast(m.data(), static_cast<int>(n), MPI_CHAR, first, comm);
+    throw InputError(m);
+  }
+
   bool file_is_in_folder(const std::string &file, const std::string &dir)
   {
     std::error_code ec;

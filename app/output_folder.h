@@ -73,4 +73,9 @@ namespace granflow
   /// Collective: throws `message` as an InputError on every rank if rank 0
   /// (whose message it is) has one; rank 0 decides, the others follow.
   void throw_on_all_ranks(const std::string &message, MPI_Comm comm);
+
+  /// Collective: if any rank has a message, every rank throws the message
+  /// of the lowest such rank as an InputError (a check whose outcome may
+  /// differ between ranks, e.g. each reading its own checkpoint file).
+  void throw_if_any_rank(const std::string &message, MPI_Comm comm);
 } // namespace granflow

@@ -243,6 +243,15 @@ elif case == "restart_physics":
                         "Contact/Friction=0.4", steps=600), False)
     refused(rc, err, "Chute/Inclination = 25", "22", "Contact/Friction = 0.4", ckpt)
     intact(before, d)
+    # Measurement entries the checkpoint's run fixed are not silently ignored.
+    rc, err = run(chute(d, "Particles/Restart from=" + ckpt, "Measurements/Start step=100",
+                        steps=600), False)
+    refused(rc, err, "Measurements/Start step = 100", ckpt)
+    intact(before, d)
+    # ... nor a run that would end before the checkpoint's step.
+    rc, err = run(chute(d, "Particles/Restart from=" + ckpt, steps=300), False)
+    refused(rc, err, "Particles/Steps = 300", "400")
+    intact(before, d)
 
 elif case == "rank_count":
     # A one-rank checkpoint on two ranks, and a two-rank one on one rank
