@@ -103,8 +103,8 @@ namespace granflow
           << e.in_checkpoint << ")";
     if (n > 0)
       throw std::invalid_argument(
-        "Particles/Restart from: a restart continues the physics of its checkpoint " +
-        checkpoint + ", but " + (n == 1 ? "this entry differs: " : "these entries differ: ") +
+        "Particles/Restart from: a restart continues its checkpoint " + checkpoint +
+        " as that run set it up, but " + (n == 1 ? "this entry differs: " : "these entries differ: ") +
         s.str() + ". Set them as the run that wrote the checkpoint had them, or start a new "
         "run without Restart from");
   }

@@ -112,9 +112,10 @@ namespace granflow
     double given, in_checkpoint;
   };
 
-  /// A restart continues the checkpoint's physics: entries whose value
-  /// differs from the checkpoint's (relative tolerance `tolerance`) are
-  /// refused, all named in one std::invalid_argument.
+  /// A restart continues the checkpoint's physics (and measurements):
+  /// entries whose value differs from the checkpoint's (relative tolerance
+  /// `tolerance`) would not apply and are refused, all named in one
+  /// std::invalid_argument.
   void check_restart_entries(const std::vector<RestartEntry> &entries,
                              const std::string &checkpoint, double tolerance = 1e-6);
 
