@@ -149,10 +149,10 @@ namespace granflow
 
   bool file_is_in_folder(const std::string &file, const std::string &dir)
   {
-    std::error_code ec;
-    const fs::path a = fs::weakly_canonical(fs::absolute(fs::path(file).parent_path()), ec);
-    const fs::path b = fs::weakly_canonical(fs::absolute(dir), ec);
-    return !ec && a == b;
+    std::error_code ea, eb;
+    const fs::path a = fs::weakly_canonical(fs::absolute(fs::path(file).parent_path()), ea);
+    const fs::path b = fs::weakly_canonical(fs::absolute(dir), eb);
+    return !ea && !eb && a == b;
   }
 
   OutputFolder::OutputFolder(const std::string &dir, MPI_Comm comm, bool overwrite,
@@ -194,7 +194,11 @@ namespace granflow
         }
     if (!error.empty() && lock_fd_ >= 0)
       {
-        ::close(lock_fd_); // not ours to remove: the file may name a holder
+        // Ours (a refusal after the lock was taken): gone with the run, so
+        // that the next run does not take it for a killed one's.
+        std::error_code ec;
+        fs::remove(dir_ + "/" + lock_name, ec);
+        ::close(lock_fd_);
         lock_fd_ = -1;
       }
     throw_on_all_ranks(error, comm_);

@@ -96,6 +96,7 @@ if case == "protected_folder":
     rc, err = run(chute(d), False)
     refused(rc, err, d, "finished run", "--overwrite", "Output/Directory")
     intact(before, d)
+    check(not os.path.exists(os.path.join(d, ".granflow.lock")), "the refused run left no lock")
     # A restart from the folder's own checkpoint continues it.
     run(chute(d, "Particles/Restart from=" + os.path.join(d, "checkpoint.bin"), steps=600), True)
     # --overwrite replaces it; the checkpoint of the continued run (step
