@@ -1,7 +1,10 @@
 #include "dpm_chute_scene.h"
 
 #include "cg_parameters.h"
+#include "dpm_common_parameters.h"
+#include "output_folder.h"
 
+#include "dem/checkpoint.h"
 #include "dem/chute_bed.h"
 #include "dem/chute_scene.h"
 #include "dem/particle_handler_exchange.h"
@@ -203,6 +206,76 @@ namespace granflow
       return dem::make_chute_bed(bed);
     }
 
+    /// A restart continues its checkpoint: refuse one that this run cannot
+    /// continue (another rank count) or whose physics the scene's entries
+    /// would silently change (the checkpoint's are used).
+    void check_restart(const dem::ChuteSceneSettings &s, MPI_Comm comm)
+    {
+      const unsigned int n_ranks = dealii::Utilities::MPI::n_mpi_processes(comm);
+      const std::string file = dem::checkpoint_file_to_restart(
+        s.restart_from, dealii::Utilities::MPI::this_mpi_process(comm), n_ranks);
+      dem::IntruderMonitor monitor;
+      bool                 has_monitor = false;
+      const dem::DemSystem sys = read_restart_checkpoint(file, [&] {
+        return dem::read_checkpoint(file, [&](dem::BinaryReader &in) {
+          monitor.load(in);
+          has_monitor = true;
+        });
+      });
+      if (sys.awaits_parallel_restore() && n_ranks == 1)
+        throw std::invalid_argument(
+          "Particles/Restart from: " + s.restart_from +
+          " is one rank's file of a checkpoint a parallel run wrote; restart it on as many "
+          "ranks as wrote it (mpirun -np N granflow ...) with Restart from naming the common "
+          "path, without .rank<R>");
+      if (s.end_at_step && s.n_steps < sys.steps_done())
+        throw std::invalid_argument(
+          "Particles/Steps = " + std::to_string(s.n_steps) + " ends before the step of the "
+          "checkpoint " + s.restart_from + " (" + std::to_string(sys.steps_done()) +
+          "): Steps is the system's step count at which the run ends; set it above that");
+      const auto &c = s.chute;
+      const dem::Vec3 g = sys.settings().gravity;
+      const double gravity = std::sqrt(g.x * g.x + g.y * g.y + g.z * g.z);
+      const double theta = std::atan2(g.x, -g.z) * 180.0 / M_PI;
+      // The bulk pair (species 0, of mean mass m, reduced mass m/2):
+      // k_n = m_r (pi^2 + ln^2 e) / t_c^2, gamma_n = -2 m_r ln e / t_c.
+      double mass = 0.;
+      std::size_t n = 0;
+      const auto &p = sys.particles();
+      for (std::size_t i = 0; i < p.size(); ++i)
+        if (p.species[i] == 0)
+          {
+            mass += p.mass[i];
+            ++n;
+          }
+      const dem::PairConstants &pc = sys.species()(0, 0);
+      const double m_r = n > 0 ? 0.5 * mass / n : 0.5;
+      const double half_rate = pc.gamma_n / (2. * m_r);
+      const double t_c = M_PI / std::sqrt(std::max(pc.k_n / m_r - half_rate * half_rate, 1e-300));
+      const double e = std::exp(-half_rate * t_c);
+      const double dt = c.time_step > 0. ? c.time_step : c.contact_duration / 50.;
+      check_restart_entries({{"Chute/Inclination", c.theta_degrees, theta},
+                             {"Chute/Gravity", c.gravity, gravity},
+                             {"Contact/Contact duration", c.contact_duration, t_c},
+                             {"Contact/Restitution", c.restitution, e},
+                             {"Contact/Friction", c.mu, pc.mu},
+                             {"Particles/Time step (0: t_c/50)", dt, sys.settings().time_step}},
+                            s.restart_from, 1e-4);
+      // The intruders are measured as the checkpoint's run measured them.
+      if (has_monitor)
+        {
+          const dem::MeasurementOptions &m = monitor.options(), &given = s.measurements;
+          check_restart_entries(
+            {{"Measurements/Sample interval", double(given.sample_interval), double(m.sample_interval)},
+             {"Measurements/Start step", double(given.start_step), double(m.start_step)},
+             {"Measurements/Profile bin width", given.profile_bin_width, m.profile_bin_width},
+             {"Measurements/Exclusion distance", given.exclusion_distance, m.exclusion_distance},
+             {"Measurements/Voronoi interval", double(given.voronoi_interval),
+              double(m.voronoi_interval)}},
+            s.restart_from);
+        }
+    }
+
     /// An intruder placed above the flowing layer would fall onto it or fly
     /// off: refuse it before the run. The layer's top: `settled_top` if
     /// positive (a generated bed that has not settled yet), else the highest
@@ -274,7 +347,7 @@ namespace granflow
     if (s.restart_from.empty())
       for (const auto &spec : dealii::Utilities::split_string_list(prm.get("Intruders"), ';'))
         if (!spec.empty())
-          s.intruders.push_back(dem::parse_intruder_spec(spec));
+          s.intruders.push_back(parse_intruder_entry(spec));
     prm.leave_subsection();
     prm.enter_subsection("Measurements");
     s.measurements.sample_interval    = prm.get_integer("Sample interval");
@@ -303,6 +376,19 @@ namespace granflow
       throw std::invalid_argument("Contact/Restitution must be in (0, 1]");
     if (!(s.chute.contact_duration > 0.))
       throw std::invalid_argument("Contact/Contact duration must be positive");
+    check_time_step(s.chute.time_step, s.chute.contact_duration);
+    if (!(s.chute.max_overlap_fraction > 0.))
+      throw std::invalid_argument("Particles/Max overlap fraction must be positive (the overlap "
+                                  "over radius at which a step counts as blown up; 0.1 is usual)");
+    // A run whose measurements start after its end has no intruder results
+    // (a restart measures as its checkpoint says).
+    if (s.restart_from.empty() && !s.intruders.empty() &&
+        s.measurements.start_step >= s.n_steps)
+      throw std::invalid_argument(
+        "Measurements/Start step = " + std::to_string(s.measurements.start_step) +
+        " is not below Particles/Steps = " + std::to_string(s.n_steps) +
+        ": the intruders would not be measured at all (intruders.csv of NaNs); lower the start "
+        "step or run longer");
     const bool generated = s.data_file.empty() && s.restart_from.empty(); // before it is read
     const std::uint64_t spin_up_steps =
       !s.restart_from.empty() ? 0 : spin_up_entry >= 0 ? spin_up_entry : generated ? 100000 : 0;
@@ -332,9 +418,42 @@ namespace granflow
     // all start from it.
     if (!s.data_file.empty())
       {
-        s.initial_state = std::make_shared<const dem::LammpsData>(dem::read_lammps_data(s.data_file));
+        try
+          {
+            s.initial_state =
+              std::make_shared<const dem::LammpsData>(dem::read_lammps_data(s.data_file));
+          }
+        catch (const std::runtime_error &e)
+          {
+            throw std::invalid_argument(std::string("Particles/Data file: ") + e.what());
+          }
         s.data_file.clear();
       }
+    if (!s.restart_from.empty())
+      {
+        // Each rank reads its own file: the first rank's refusal for all.
+        std::string refusal;
+        try
+          {
+            check_restart(s, comm);
+          }
+        catch (const std::invalid_argument &e)
+          {
+            refusal = e.what();
+          }
+        throw_if_any_rank(refusal, comm);
+      }
+    if (!s.checkpoint.path.empty())
+      check_output_file_folder("Checkpoint/File", s.checkpoint.path);
+    if (!s.state_file.empty())
+      check_output_file_folder("Output/State file", s.state_file);
+    // Intruders against the layer they start in: here if that is the data
+    // file's or the generated bed's unsettled one, after the spin-up if that
+    // makes it (the spin-up writes files first).
+    const bool layer_known = spin_up_steps == 0 && (!generated || settling_steps == 0);
+    if (s.restart_from.empty() && !s.intruders.empty() && layer_known)
+      check_intruders_in_layer(s, generated ? dem::chute_bed_settled_height(bed) : -1.);
+    inputs_checked(); // every rank alike; the results start here
 
     // The initial state: the generated bed or the data file, then the
     // spin-up on it alone, whose end state the measured run starts from.
@@ -371,7 +490,7 @@ namespace granflow
           run_alone(s, *s.initial_state, s.chute.theta_degrees, spin_up_steps,
                     dir + "/spin_up_flow.csv", dir + "/spun_up.data", comm));
       }
-    if (s.restart_from.empty() && !s.intruders.empty())
+    if (s.restart_from.empty() && !s.intruders.empty() && !layer_known)
       check_intruders_in_layer(s, generated && spin_up_steps == 0 && settling_steps == 0 ?
                                     dem::chute_bed_settled_height(bed) :
                                     -1.);

@@ -7,9 +7,11 @@
 #define GRANFLOW_APP_DPM_COMMON_PARAMETERS_H
 
 #include "dem/contact_parameters.h"
+#include "dem/intruder.h"
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 namespace dealii
 {
@@ -62,6 +64,60 @@ namespace granflow
       q.seed = seed;
     }
   };
+
+  /// Refuses a time step `dt` (Particles/Time step; 0 selects t_c / 50)
+  /// above t_c / 10: the linear spring-dashpot contact of duration t_c
+  /// (Contact/Contact duration, every pair's) is then resolved by fewer than
+  /// ten steps, and overlaps grow until the run blows up or, worse, runs
+  /// on with wrong forces. The message names both entries and t_c.
+  void check_time_step(double dt, double contact_duration);
+
+  /// The time step a run uses: Particles/Time step, or t_c / 50 for 0.
+  inline double resolved_dt(const dem::ContactParameters &c)
+  {
+    return c.time_step > 0.0 ? c.time_step : c.contact_duration / 50.0;
+  }
+
+  /// Refuses an output file (entry `entry`, e.g. Checkpoint/File) whose
+  /// folder does not exist once the output folder is there: found before
+  /// the run, not at its first checkpoint hours later.
+  void check_output_file_folder(const std::string &entry, const std::string &path);
+
+  /// parse_intruder_spec with the entry (Intruders/Intruders) in its errors.
+  dem::IntruderSpec parse_intruder_entry(const std::string &spec);
+
+  /// A restart's checkpoint read with "Particles/Restart from: " before its
+  /// errors (a file that is no checkpoint, a damaged one).
+  template <typename Read> auto read_restart_checkpoint(const std::string &path, Read &&read)
+  {
+    try
+      {
+        return read();
+      }
+    catch (const std::invalid_argument &)
+      {
+        throw;
+      }
+    catch (const std::exception &e)
+      {
+        throw std::invalid_argument("Particles/Restart from: " + path +
+                                    " cannot be continued: " + e.what());
+      }
+  }
+
+  /// An entry of a restarted run and the value its checkpoint holds.
+  struct RestartEntry
+  {
+    std::string name; ///< "Chute/Inclination"
+    double given, in_checkpoint;
+  };
+
+  /// A restart continues the checkpoint's physics (and measurements):
+  /// entries whose value differs from the checkpoint's (relative tolerance
+  /// `tolerance`) would not apply and are refused, all named in one
+  /// std::invalid_argument.
+  void check_restart_entries(const std::vector<RestartEntry> &entries,
+                             const std::string &checkpoint, double tolerance = 1e-6);
 
   /// Reads what declare_dpm_common_parameters declared (call at the top
   /// level). Contact/Restitution outside (0, 1] and a non-positive

@@ -3,8 +3,13 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
+#include <iostream>
+#include <mutex>
+#include <map>
 #include <sstream>
+#include <stdexcept>
 
 #include <fcntl.h>
 #include <unistd.h>
@@ -49,9 +54,13 @@ void replace_atomically(const std::string &path, const std::function<void(std::o
     if (!out)
       throw CheckpointError("granflow::dem: cannot write " + tmp);
     fill(out);
+    errno = 0;
     out.flush();
+    out.close(); // a full disk may fail only here
     if (!out)
-      throw CheckpointError("granflow::dem: writing " + tmp + " failed");
+      throw CheckpointError("granflow::dem: writing " + tmp + " failed" +
+                            (errno ? std::string(": ") + std::strerror(errno) : std::string()) +
+                            " (is the disk full?); " + path + " is left as it was");
   }
   sync_path(tmp, false);
   if (std::rename(tmp.c_str(), path.c_str()) != 0)
@@ -73,7 +82,14 @@ void write_header(BinaryWriter &w)
 
 void read_header(BinaryReader &r)
 {
-  r.tag("GFDEMCKP");
+  try
+    {
+      r.tag("GFDEMCKP");
+    }
+  catch (const CheckpointError &)
+    {
+      r.fail("not a granflow checkpoint (it does not start with GFDEMCKP)");
+    }
   if (r.value<std::uint32_t>() != format_version)
     r.fail("unsupported format version");
   if (r.value<std::uint32_t>() != endian_marker)
@@ -85,6 +101,102 @@ void read_header(BinaryReader &r)
       r.fail("written by a build with other type layouts");
 }
 } // namespace
+
+std::uint64_t checkpoint_step(const std::string &path)
+{
+  return read_checkpoint(path).steps_done();
+}
+
+namespace
+{
+LaterCheckpoint later_checkpoint_policy = LaterCheckpoint::stays;
+}
+
+void set_later_checkpoint_policy(LaterCheckpoint policy)
+{
+  later_checkpoint_policy = policy;
+}
+
+std::string file_for_checkpoint(const std::string &path, std::uint64_t step)
+{
+  // Per file and process: the step of the checkpoint another run left there
+  // (0: none or passed), and this run's own file beside it.
+  struct Held
+  {
+    std::uint64_t step = 0;
+    std::string beside;
+  };
+  static std::mutex m;
+  static std::map<std::string, Held> held;
+  std::lock_guard<std::mutex> lock(m);
+  auto [it, first] = held.try_emplace(path);
+  Held &h = it->second;
+  std::error_code ec;
+  if (first && std::filesystem::exists(path, ec))
+    try
+      {
+        h.step = checkpoint_step(path);
+      }
+    catch (const std::exception &)
+      {
+        h.step = 0; // damaged: nothing a restart could continue
+      }
+  if (first && h.step > step && later_checkpoint_policy == LaterCheckpoint::moved_aside)
+    {
+      const std::string kept = path + ".step" + std::to_string(h.step);
+      if (std::rename(path.c_str(), kept.c_str()) != 0)
+        throw CheckpointError("granflow::dem: cannot keep the later checkpoint " + path +
+                              " as " + kept + ": " + std::strerror(errno));
+      std::cerr << "granflow: " << path << " held a later checkpoint (step " << h.step
+                << ") of the run this one replaces: kept as " << kept << std::endl;
+      h.step = 0;
+    }
+  if (!h.beside.empty())
+    std::filesystem::remove(h.beside, ec); // superseded by the one written now
+  h.beside.clear();
+  if (step >= h.step)
+    {
+      h.step = 0;
+      return path;
+    }
+  h.beside = path + ".step" + std::to_string(step);
+  std::cerr << "granflow: " << path << " holds a later checkpoint (step " << h.step
+            << ") than this run has reached (step " << step << "): it stays, this run's is "
+            << h.beside << " until it passes step " << h.step << std::endl;
+  return h.beside;
+}
+
+std::string checkpoint_file_to_restart(const std::string &path, unsigned int rank,
+                                       unsigned int n_ranks)
+{
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  unsigned int written = 0; // rank files of a parallel checkpoint
+  while (fs::exists(path + ".rank" + std::to_string(written), ec))
+    ++written;
+  if (fs::is_directory(path, ec))
+    throw std::invalid_argument("Particles/Restart from: " + path +
+                                " is a folder; name the checkpoint file in it (e.g. " + path +
+                                "/checkpoint.bin)");
+  const bool serial = fs::exists(path, ec);
+  const auto ranks = [](unsigned int n) {
+    return std::to_string(n) + (n == 1 ? " rank" : " ranks");
+  };
+  if (!serial && written == 0)
+    throw std::invalid_argument("Particles/Restart from: no checkpoint " + path + " (nor " +
+                                path + ".rank0 ... of a parallel run)");
+  if (n_ranks == 1 && !serial && written > 0)
+    throw std::invalid_argument(
+      "Particles/Restart from: " + path + " was written by a parallel run on " + ranks(written) +
+      " (" + path + ".rank0 ...); restart it with mpirun -np " + std::to_string(written));
+  if (n_ranks > 1 && written != n_ranks)
+    throw std::invalid_argument(
+      "Particles/Restart from: " + path + " was written " +
+      (written > 0 ? "on " + ranks(written) : std::string("on one rank (no .rank<R> files)")) +
+      ", this run has " + ranks(n_ranks) + "; restart a checkpoint on as many ranks as wrote it" +
+      (written == 0 ? " (without mpirun)" : ""));
+  return checkpoint_path_for(path, rank, n_ranks);
+}
 
 void write_checkpoint(const std::string &path, const DemSystem &system,
                       const CheckpointWriter &payload)
@@ -110,7 +222,8 @@ void write_checkpoint(const std::string &path, const DemSystem &system,
     w.checksum();
   }
   const std::string bytes = buffer.str();
-  replace_atomically(path, [&](std::ostream &out) { out.write(bytes.data(), bytes.size()); });
+  replace_atomically(file_for_checkpoint(path, system.steps_done()),
+                     [&](std::ostream &out) { out.write(bytes.data(), bytes.size()); });
 }
 
 DemSystem read_checkpoint(const std::string &path, const CheckpointReader &payload,

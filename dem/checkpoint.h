@@ -39,6 +39,36 @@ DemSystem read_checkpoint(const std::string &path, const CheckpointReader &paylo
 std::string checkpoint_path_for(const std::string &path, const DemSystem &system);
 std::string checkpoint_path_for(const std::string &path, unsigned int rank, unsigned int n_ranks);
 
+/// The file this rank restarts from (checkpoint_path_for), checked first:
+/// a checkpoint written on another number of ranks than `n_ranks`, or none
+/// at all, is an std::invalid_argument that says how many ranks wrote it.
+/// Every rank finds the same (it looks at every rank's file).
+std::string checkpoint_file_to_restart(const std::string &path, unsigned int rank,
+                                       unsigned int n_ranks);
+
+/// The step of the checkpoint at `path` (reads it whole).
+std::uint64_t checkpoint_step(const std::string &path);
+
+/// The file write_checkpoint writes the state of `step` to: `path`, unless
+/// `path` holds a later step that this process did not write (a run into
+/// the folder of a longer one, e.g. the same command again after the first
+/// was killed): that checkpoint is the hours of a run and stays, and this
+/// run's goes to PATH.step<N> (a message says so; each replaces the last)
+/// until the run passes the step of the one at `path`.
+std::string file_for_checkpoint(const std::string &path, std::uint64_t step);
+
+/// What file_for_checkpoint does with a later checkpoint at the path: it
+/// stays there (the default: a folder whose run was killed, whose command is
+/// run again), or, when the run replaces the folder's results on purpose
+/// (granflow --overwrite), it is moved aside to PATH.step<N> before the
+/// first write, so that the folder's checkpoint is this run's.
+enum class LaterCheckpoint
+{
+  stays,
+  moved_aside
+};
+void set_later_checkpoint_policy(LaterCheckpoint policy);
+
 /// Writes `text` to `path` atomically (tmp + fsync + rename), for result
 /// files rewritten during a run.
 void write_file_atomically(const std::string &path, const std::string &text);
