@@ -29,9 +29,11 @@ echo "granflow setup: build took $(( $(date +%s) - start )) s"
 case "$mode" in
   run)
     # Main job: the split-bottom cell (H/R_s = 0.235, mu_e), mesh-converged,
-    # then three intruders released in the converged flow.
+    # then three intruders released in the converged flow. Running it again
+    # replaces the previous main job's results (--overwrite): that is what
+    # the command is for.
     cd "$here"
-    "$build/granflow" scenes/split_bottom.prm
+    "$build/granflow" --overwrite scenes/split_bottom.prm
     ;;
   test)
     # Root in CI; ranks of the MPI tests yield when idle on shared cores.

@@ -9,6 +9,9 @@
 # Needs build/dem/granflow_dem_cg_chute and build/coupling/granflow_cg_project
 # (cmake --build build --target granflow_dem_cg_chute granflow_cg_project).
 set -euo pipefail
+# Regenerates its results into the same folders on purpose (granflow refuses
+# a folder holding a finished run unless told so).
+export GRANFLOW_OVERWRITE="${GRANFLOW_OVERWRITE:-1}"
 here="$(cd "$(dirname "$0")" && pwd)"
 root="$(cd "$here/../.." && pwd)"
 steps=${1:-400000}

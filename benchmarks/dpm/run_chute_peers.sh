@@ -17,6 +17,9 @@
 #   STATE (default data/chute_t20.data), WITH_LIGGGHTS=1 to add LIGGGHTS,
 #   KEEP=1 to keep the temporary folder.
 set -euo pipefail
+# Regenerates its results into the same folders on purpose (granflow refuses
+# a folder holding a finished run unless told so).
+export GRANFLOW_OVERWRITE="${GRANFLOW_OVERWRITE:-1}"
 ranks=1
 if [ "${1:-}" = --ranks ]; then ranks=$2; shift 2; fi
 steps=${1:-20000}

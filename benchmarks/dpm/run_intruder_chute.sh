@@ -13,6 +13,9 @@
 #   STATE (default data/chute_t20.data),
 #   INTRUDERS (space-separated --intruder specs, default the S = 2 and S = 1 pair).
 set -euo pipefail
+# Regenerates its results into the same folders on purpose (granflow refuses
+# a folder holding a finished run unless told so).
+export GRANFLOW_OVERWRITE="${GRANFLOW_OVERWRITE:-1}"
 steps=${1:-150000}
 start=${2:-30000}
 here=$(cd "$(dirname "$0")" && pwd)

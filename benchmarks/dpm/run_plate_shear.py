@@ -16,6 +16,10 @@ import os
 import subprocess
 import sys
 import time
+import os
+# This script regenerates its results into the same folders on purpose:
+# granflow refuses a folder holding a finished run unless told so.
+os.environ.setdefault("GRANFLOW_OVERWRITE", "1")
 
 import matplotlib
 matplotlib.use("Agg")

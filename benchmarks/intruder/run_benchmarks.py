@@ -21,6 +21,10 @@ import math
 import os
 import subprocess
 import sys
+import os
+# This script regenerates its results into the same folders on purpose:
+# granflow refuses a folder holding a finished run unless told so.
+os.environ.setdefault("GRANFLOW_OVERWRITE", "1")
 
 import matplotlib
 

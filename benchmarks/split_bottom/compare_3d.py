@@ -13,6 +13,10 @@ usage: compare_3d.py [--granflow PATH] [--out DIR] [--radial N] [--axial N]
                      [--azimuthal N] [--ranks 1,2]
 """
 import argparse, csv, os, subprocess, time
+import os
+# This script regenerates its results into the same folders on purpose:
+# granflow refuses a folder holding a finished run unless told so.
+os.environ.setdefault("GRANFLOW_OVERWRITE", "1")
 
 import matplotlib
 matplotlib.use("Agg")

@@ -24,6 +24,10 @@ usage: ring_scaling.py [--granflow PATH] [--out DIR] [--cases SPEC] [--report-on
   "mu_e:1:12:48:3;mu_e:2:24:96:14" (the default is the measured set)
 """
 import argparse, csv, os, re, shutil, subprocess, sys, tempfile, time
+import os
+# This script regenerates its results into the same folders on purpose:
+# granflow refuses a folder holding a finished run unless told so.
+os.environ.setdefault("GRANFLOW_OVERWRITE", "1")
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(HERE))

@@ -19,6 +19,10 @@ Outputs in OUT (default benchmarks/split_bottom/results_sweep):
 Run: /usr/bin/python3 benchmarks/split_bottom/robustness_sweep.py [--quick]
 """
 import argparse, csv, os, shutil, subprocess, sys, tempfile, time
+import os
+# This script regenerates its results into the same folders on purpose:
+# granflow refuses a folder holding a finished run unless told so.
+os.environ.setdefault("GRANFLOW_OVERWRITE", "1")
 
 import numpy as np
 

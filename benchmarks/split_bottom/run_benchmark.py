@@ -17,6 +17,10 @@ that straight line in the tails (writes tails.csv, tails.md, lambda_tails.png).
 usage: run_benchmark.py [--quick] [--tails] [--granflow PATH] [--out DIR]
 """
 import argparse, csv, math, os, subprocess, sys, time
+import os
+# This script regenerates its results into the same folders on purpose:
+# granflow refuses a folder holding a finished run unless told so.
+os.environ.setdefault("GRANFLOW_OVERWRITE", "1")
 
 import matplotlib
 matplotlib.use("Agg")

@@ -8,6 +8,10 @@ import subprocess
 import sys
 import threading
 import time
+import os
+# This script regenerates its results into the same folders on purpose:
+# granflow refuses a folder holding a finished run unless told so.
+os.environ.setdefault("GRANFLOW_OVERWRITE", "1")
 
 import numpy as np
 from scipy import optimize, stats
