@@ -209,8 +209,9 @@ namespace granflow
   double floored_gdot(const Regularisation &reg, double two_D_D);
 
   /// |gdot|_reg of the raw strain-rate invariant s = 2 D:D: the one formula
-  /// that the viscosity, the nonlocal fluidity and the velocity-stress dual
-  /// of the flow solver share (it is floored where !(value > gdot_floor)).
+  /// that the viscosity, the nonlocal model's start fluidity and the
+  /// velocity-stress dual of the flow solver share (it is floored where
+  /// !(value > gdot_floor)). The nonlocal stress ratio uses floored_gdot.
   double regularised_gdot(const Regularisation &reg, double two_D_D);
 
   /// eta as a function of the raw strain-rate invariant s = 2 D:D and the
