@@ -1,5 +1,7 @@
 #include "dpm_common_parameters.h"
 
+#include "output_folder.h"
+
 #include <deal.II/base/parameter_handler.h>
 
 #include <algorithm>
@@ -76,6 +78,7 @@ namespace granflow
       throw std::invalid_argument(entry + ": the folder " + folder.string() + " of " + path +
                                   " does not exist (a relative path is relative to "
                                   "Output/Directory)");
+    check_output_file_outside_folder(entry, path);
   }
 
   dem::IntruderSpec parse_intruder_entry(const std::string &spec)

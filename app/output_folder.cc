@@ -5,6 +5,7 @@
 #include "dem/checkpoint.h"
 #include "dem/output_check.h"
 
+#include <algorithm>
 #include <cerrno>
 #include <csignal>
 #include <cstring>
@@ -157,7 +158,7 @@ namespace granflow
 
   OutputFolder::OutputFolder(const std::string &dir, MPI_Comm comm, bool overwrite,
                              bool continues, std::string record)
-    : dir_(dir), comm_(comm), record_(std::move(record))
+    : dir_(dir), comm_(comm), overwrite_(overwrite), record_(std::move(record))
   {
     int rank = 0;
     MPI_Comm_rank(comm, &rank);
@@ -203,6 +204,29 @@ namespace granflow
       }
     throw_on_all_ranks(error, comm_);
     current_folder = this;
+  }
+
+  void OutputFolder::check_file_outside(const std::string &entry, const std::string &path) const
+  {
+    std::error_code ea, eb, ee;
+    const fs::path file = fs::weakly_canonical(fs::absolute(path), ea);
+    const fs::path dir  = fs::weakly_canonical(fs::absolute(dir_), eb);
+    if (ea || eb || overwrite_ || !fs::exists(file, ee))
+      return;
+    // Inside the folder (or below it) the folder's own protection applies.
+    const auto mismatch = std::mismatch(dir.begin(), dir.end(), file.begin(), file.end());
+    if (mismatch.first == dir.end())
+      return;
+    throw InputError(entry + " = " + path + " lies outside Output/Directory " + dir_ +
+                     " and exists already: granflow does not replace a file that may be "
+                     "another run's result. Choose a new file or one inside Output/Directory, "
+                     "or run with --overwrite to replace it");
+  }
+
+  void check_output_file_outside_folder(const std::string &entry, const std::string &path)
+  {
+    if (current_folder)
+      current_folder->check_file_outside(entry, path);
   }
 
   OutputFolder::~OutputFolder()

@@ -45,6 +45,12 @@ namespace granflow
     /// finished-run marker are put back as they were.
     void restore_previous_record() noexcept;
 
+    /// Throws an InputError naming `entry` if the output file `path` lies
+    /// outside this folder, exists already and --overwrite was not given
+    /// (an absolute Checkpoint/File or Output/State file into another
+    /// run's folder would replace its results without a word).
+    void check_file_outside(const std::string &entry, const std::string &path) const;
+
     /// The marker of a finished run, and the lock file.
     static constexpr const char *complete_marker = "run_complete";
     static constexpr const char *lock_name = ".granflow.lock";
@@ -54,6 +60,7 @@ namespace granflow
     MPI_Comm comm_;
     bool root_;
     bool accepted_ = false;
+    bool overwrite_ = false;
     int lock_fd_ = -1;
     std::string record_;
     /// What accept_inputs() replaced (rank 0): the old record and marker.
@@ -66,6 +73,10 @@ namespace granflow
   /// on every rank, after their input checks and before their first result
   /// file; granflow calls it for scenes that do not.
   void inputs_checked();
+
+  /// OutputFolder::check_file_outside of the folder of the current run, if
+  /// there is one.
+  void check_output_file_outside_folder(const std::string &entry, const std::string &path);
 
   /// Whether `file` (a checkpoint a run restarts from) lies in folder `dir`.
   bool file_is_in_folder(const std::string &file, const std::string &dir);

@@ -1,6 +1,7 @@
 #include "coupling/cg_projection.h"
 
 #include "dem/coarse_graining.h"
+#include "dem/output_check.h"
 
 #include <deal.II/base/quadrature_lib.h>
 #include <deal.II/dofs/dof_handler.h>
@@ -319,15 +320,14 @@ namespace granflow::coupling
           out.add_data_vector(fields[c], data.names[c]);
         out.build_patches(degree);
         std::ofstream f(vtu_path);
-        if (!f)
-          throw std::runtime_error("cannot write " + vtu_path);
+        check_opened(f, vtu_path);
         out.write_vtu(f);
+        close_checked(f, vtu_path);
       }
     if (!csv_path.empty())
       {
         std::ofstream f(csv_path);
-        if (!f)
-          throw std::runtime_error("cannot write " + csv_path);
+        check_opened(f, csv_path);
         std::map<types::global_dof_index, Point<dim>> support;
         DoFTools::map_dofs_to_support_points(MappingQ1<dim>(), dof, support);
         static const char *axis_name[3] = {"x", "y", "z"};
@@ -354,6 +354,7 @@ namespace granflow::coupling
               f << ',' << v(r.second);
             f << '\n';
           }
+        close_checked(f, csv_path);
       }
   }
 

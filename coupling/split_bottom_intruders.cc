@@ -142,6 +142,14 @@ namespace granflow::coupling
     s.intruder.S    = prm.get_double("Size ratio");
     s.intruder.D    = prm.get_double("Density ratio");
     s.intruder.M    = prm.get_double("Friction ratio");
+    // Checked here, before the flow is solved: the integrator would refuse
+    // every intruder only after it.
+    if (!(s.intruder.S > 0.))
+      throw std::invalid_argument("Intruders/Size ratio = " + std::to_string(s.intruder.S) +
+                                  ": the intruder-to-grain diameter ratio S must be positive");
+    if (!(s.intruder.D > 0.))
+      throw std::invalid_argument("Intruders/Density ratio = " + std::to_string(s.intruder.D) +
+                                  ": the intruder-to-grain density ratio D must be positive");
     const bool nw   = prm.get("Force model") == "northwestern";
     s.model         = nw ? ForceModelConfig::northwestern_model() :
                            ForceModelConfig::dissertation_model();
@@ -305,6 +313,11 @@ namespace granflow::coupling
           std::cout << "  refused: " << m << '\n';
         std::cout << std::flush;
       }
+    // A refused intruder is a wrong input, not a result: the run must not
+    // end with exit 0 and an incomplete intruders.csv.
+    if (!res.refused.empty())
+      throw std::invalid_argument("Intruders: " + std::to_string(res.refused.size()) +
+                                  " intruder(s) refused, the first: " + res.refused.front());
     return res;
   }
 } // namespace granflow::coupling

@@ -9,6 +9,7 @@
 #include "dem/cg_depth_profile.h"
 #include "dem/coarse_graining.h"
 #include "dem/lammps_data.h"
+#include "dem/output_check.h"
 #include "dem/power_voronoi.h"
 
 #include <chrono>
@@ -184,7 +185,9 @@ int main(int argc, char **argv)
           box_avg = std::make_unique<cg::TimeAveragedFields>(*box);
         }
 
-      std::ofstream flow(prefix + "_flow.csv");
+      const std::string flow_path = prefix + "_flow.csv";
+      std::ofstream     flow(flow_path);
+      granflow::check_opened(flow, flow_path);
       write_csv_header(flow);
       write_csv_row(flow, sample_flow(sys));
       double step_seconds = 0.0, voronoi_seconds = 0.0;
@@ -247,7 +250,7 @@ int main(int argc, char **argv)
             {
               const FlowSample s = sample_flow(sys);
               write_csv_row(flow, s);
-              flow.flush();
+              granflow::flush_checked(flow, flow_path);
               const double el =
                 std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
               std::cerr << "step " << sys.steps_done() << " t " << s.time << " <vx> " << s.mean_vx
@@ -270,14 +273,23 @@ int main(int argc, char **argv)
                                    std::to_string(chute.theta_degrees)));
           write_file_atomically(save_data_path, o.str());
         }
-      std::ofstream prof(prefix + "_profile.csv");
+      granflow::close_checked(flow, flow_path);
+      const std::string prof_path = prefix + "_profile.csv";
+      std::ofstream     prof(prof_path);
+      granflow::check_opened(prof, prof_path);
       profile.write_csv(prof);
+      granflow::close_checked(prof, prof_path);
       if (box_avg)
         {
-          std::ofstream bo(prefix + "_box.csv");
+          const std::string box_path = prefix + "_box.csv";
+          std::ofstream     bo(box_path);
+          granflow::check_opened(bo, box_path);
           cg::write_csv(bo, box->grid(), box_avg->mean());
+          granflow::close_checked(bo, box_path);
         }
-      std::ofstream sum(prefix + "_summary.txt");
+      const std::string sum_path = prefix + "_summary.txt";
+      std::ofstream     sum(sum_path);
+      granflow::check_opened(sum, sum_path);
       // (0 steps: a conversion of a checkpoint to a data file, no rate)
       const double fps =
         step_seconds > 0.0 ? n_flow * static_cast<double>(n_steps) / step_seconds : 0.0;
@@ -303,6 +315,7 @@ int main(int argc, char **argv)
         sum << "voronoi_snapshots " << n_voronoi << "\n"
             << "voronoi_seconds_per_snapshot " << voronoi_seconds / n_voronoi << "\n"
             << "voronoi_bulk_phi " << voronoi_phi_sum / n_voronoi << "\n";
+      granflow::close_checked(sum, sum_path);
       std::cerr << "granflow_dem_cg_chute: " << fps << " flowing-particle-steps/s; wrote " << prefix
                 << "_{profile,flow" << (box_avg ? ",box" : "") << "}.csv, " << prefix
                 << "_summary.txt\n";

@@ -8,7 +8,7 @@ usage: fault_suite.py CASE GRANFLOW MPIEXEC SCENES_DIR STATE_FILE WORK_DIR
 
 CASE: protected_folder, lock, record_kept, checkpoint_kept, failed_write,
 truncated_data, atoms_outside_box, time_step, restart_physics, rank_count,
-continuum_inputs, messages. The DPM cases run the dpm_chute scene from STATE_FILE
+continuum_inputs, messages, foreign_files. The DPM cases run the dpm_chute scene from STATE_FILE
 (the flowing chute state, ~6000 spheres) for a few hundred steps (~1 s per
 run; rank_count also on 2 ranks); continuum_inputs a 3 s couette run."""
 import fcntl
@@ -329,6 +329,38 @@ elif case == "messages":
                        "--set", "Output/Directory=" + d], False)
         refused(rc, err, entry + ": ")
         check(not os.path.exists(os.path.join(d, "parameters.prm")), "no parameters.prm written")
+
+elif case == "foreign_files":
+    # Output files named outside Output/Directory that hold another run's
+    # results, and runs whose every step would be a wrong answer.
+    run(chute(d), True)
+    before = files(d)
+    e = os.path.join(work, "other")
+    for entry, name in (("Checkpoint/File", "checkpoint.bin"), ("Output/State file", "profile.csv")):
+        rc, err = run(chute(e, f"{entry}={os.path.join(d, name)}"), False)
+        refused(rc, err, entry, os.path.join(d, name), "--overwrite")
+    intact(before, d, "the other run's results")
+    # A restart whose Steps is the checkpoint's own step has nothing to run
+    # (it used to cut the last row of flow.csv).
+    rc, err = run(chute(d, "Particles/Restart from=" + os.path.join(d, "checkpoint.bin")), False)
+    refused(rc, err, "Particles/Steps", "checkpoint")
+    intact(before, d)
+    # A split-bottom intruder that the stage would refuse is refused before the flow.
+    sb = os.path.join(work, "sb")
+    rc, err = run([granflow, os.path.join(scenes, "split_bottom.prm"),
+                   "--set", "Intruders/Size ratio=0", "--set", "Output/Directory=" + sb], False)
+    refused(rc, err, "Intruders/Size ratio")
+    check(not os.path.exists(os.path.join(sb, "run_complete")), "no run_complete")
+    # A plate cell measured before the bed settled under the plate: P_top = 0
+    # and mu = NaN are not results.
+    pl = os.path.join(work, "plate")
+    rc, err = run([granflow, os.path.join(scenes, "dpm_plate_shear_2d.prm"),
+                   "--set", "Particles/Settling steps=200", "--set", "Particles/Steps=400",
+                   "--set", "Measurements/Start step=0", "--set", "Output/Snapshot every=0",
+                   "--set", "Output/Progress every=0", "--set", "Checkpoint/Every=200",
+                   "--set", "Output/Directory=" + pl], False)
+    refused(rc, err, "P_top", "Particles/Settling steps")
+    check(not os.path.exists(os.path.join(pl, "run_complete")), "no run_complete")
 
 else:
     sys.exit("unknown case " + case)
