@@ -28,6 +28,37 @@ namespace granflow
   {
     OutputFolder *current_folder = nullptr;
 
+    // SIGINT / SIGTERM: say what is left and release the folder, then die
+    // of the signal as before. Only async-signal-safe calls (write, unlink).
+    char interrupted_lock[4096] = {0};
+    char interrupted_note[4600] = {0};
+    void on_interrupt(int sig)
+    {
+      if (interrupted_note[0])
+        {
+          const ssize_t ignored = ::write(2, interrupted_note, std::strlen(interrupted_note));
+          (void)ignored;
+        }
+      if (interrupted_lock[0])
+        ::unlink(interrupted_lock);
+      std::signal(sig, SIG_DFL);
+      std::raise(sig);
+    }
+
+    void release_on_interrupt(const std::string &dir, const std::string &lock)
+    {
+      if (lock.size() + 1 > sizeof(interrupted_lock))
+        return;
+      std::strcpy(interrupted_lock, lock.c_str());
+      const std::string note = "\ngranflow: interrupted; the results in " + dir +
+                               " are incomplete (no run_complete); a rerun of the same "
+                               "command (DPM: from its checkpoint) takes the folder again\n";
+      if (note.size() + 1 <= sizeof(interrupted_note))
+        std::strcpy(interrupted_note, note.c_str());
+      std::signal(SIGINT, on_interrupt);
+      std::signal(SIGTERM, on_interrupt);
+    }
+
     std::string read_all(const std::string &path)
     {
       std::ifstream in(path);
@@ -175,6 +206,7 @@ namespace granflow
             throw OutputError("cannot create Output/Directory " + dir_ +
                               (ec ? ": " + ec.message() : std::string(": not a folder")));
           lock_fd_ = take_lock(dir_);
+          release_on_interrupt(dir_, dir_ + "/" + lock_name);
           const std::string marker = dir_ + "/" + complete_marker;
           if (fs::exists(marker) && !overwrite && !continues)
             throw InputError(
@@ -235,6 +267,9 @@ namespace granflow
       current_folder = nullptr;
     if (lock_fd_ >= 0)
       {
+        std::signal(SIGINT, SIG_DFL);
+        std::signal(SIGTERM, SIG_DFL);
+        interrupted_lock[0] = interrupted_note[0] = 0;
         std::error_code ec;
         fs::remove(dir_ + "/" + lock_name, ec); // still held: nobody locks it meanwhile
         ::close(lock_fd_);

@@ -18,6 +18,7 @@
 #include <iostream>
 #include <iterator>
 #include <regex>
+#include <map>
 #include <sstream>
 
 namespace granflow
@@ -39,6 +40,41 @@ namespace granflow
     {
       const auto b = s.find_first_not_of(" \t"), e = s.find_last_not_of(" \t");
       return b == std::string::npos ? "" : s.substr(b, e - b + 1);
+    }
+
+    /// ParameterHandler keeps the last of two `set` lines for one entry
+    /// without a word; in a scene file that is a typo or a leftover, and
+    /// the run would use a value the user may not have meant. Refused,
+    /// naming both lines.
+    void refuse_repeated_entries(const std::string &text, const std::string &file)
+    {
+      std::istringstream              in(text);
+      std::vector<std::string>        sections;
+      std::map<std::string, unsigned> first_line;
+      std::string                     line;
+      for (unsigned n = 1; std::getline(in, line); ++n)
+        {
+          line = trim(line.substr(0, line.find('#')));
+          if (line.rfind("subsection", 0) == 0 && line.size() > 10 &&
+              (line[10] == ' ' || line[10] == '\t'))
+            sections.push_back(trim(line.substr(10)));
+          else if (line == "end" && !sections.empty())
+            sections.pop_back();
+          else if (line.rfind("set", 0) == 0 && line.size() > 3 &&
+                   (line[3] == ' ' || line[3] == '\t') && line.find('=') != std::string::npos)
+            {
+              std::string key;
+              for (const auto &sec : sections)
+                key += sec + "/";
+              key += trim(line.substr(3, line.find('=') - 3));
+              const auto [it, fresh] = first_line.emplace(key, n);
+              if (!fresh)
+                throw InputError(file + ":" + std::to_string(n) + ": " + key +
+                                 " is set a second time (first on line " +
+                                 std::to_string(it->second) +
+                                 "); keep one of the two lines");
+            }
+        }
     }
   } // namespace
 
@@ -130,8 +166,9 @@ namespace granflow
                                           file.substr(file.size() - 4) == ".prm")
           {
             // Old entry names are still read (app/parameter_aliases.h).
-            std::istringstream text(rename_old_entries_in_prm(
-              prm, std::string(std::istreambuf_iterator<char>(in), {}), file, std::cerr));
+            const std::string raw(std::istreambuf_iterator<char>(in), {});
+            refuse_repeated_entries(raw, file);
+            std::istringstream text(rename_old_entries_in_prm(prm, raw, file, std::cerr));
             prm.parse_input(text, file, "", false);
             prm.assert_that_entries_have_been_set();
           }

@@ -46,8 +46,11 @@ namespace granflow
         };
         double lo = std::log(1e-30), hi = std::log(1e10);
         if (stress(std::exp(hi)) < tau)
-          throw std::runtime_error("chute depth profile: the law cannot carry tan(theta) p "
-                                   "(inclination above the friction limit)");
+          throw std::runtime_error(
+            "Geometry/Inclination = " + std::to_string(theta * 180. / M_PI) +
+            " degrees is above the law's friction limit: its stress cannot reach tan(theta) p "
+            "at any shear rate (no steady chute flow); lower the inclination or choose a law "
+            "with a larger limiting friction (Rheology/Model)");
         for (int it = 0; it < 200 && hi - lo > 1e-14; ++it)
           {
             const double mid = 0.5 * (lo + hi);
@@ -198,6 +201,21 @@ namespace granflow
     const auto         rheology = create_rheology(prm, material);
     const double       rho_b = material.bulk_density(), g = material.grain.gravity;
     const double       rate  = std::sqrt(g / material.grain.diameter);
+    // Below the law's yield friction the bed has no steady flow: it is
+    // static, and the regularised solver would return a slow creep (eps's
+    // artefact, 1e8 times the unregularised profile) as if it were one.
+    if (const auto *friction = dynamic_cast<const FrictionRheology *>(rheology.get()))
+      {
+        const double p_mid = 0.5 * rho_b * g * std::cos(setup.inclination) * setup.depth;
+        const double mu_0  = friction->friction(1e-12, p_mid).mu;
+        if (std::tan(setup.inclination) <= mu_0)
+          throw std::invalid_argument(
+            "Geometry/Inclination = " + std::to_string(setup.inclination * 180. / M_PI) +
+            " degrees: tan(theta) = " + std::to_string(std::tan(setup.inclination)) +
+            " is not above the law's quasi-static friction mu(I -> 0) = " +
+            std::to_string(mu_0) + ", so the bed is static (no steady chute flow); set it "
+            "above atan(mu) = " + std::to_string(std::atan(mu_0) * 180. / M_PI) + " degrees");
+      }
 
     const Regularisation reg  = make_regularisation(settings, rate, settings.eps_hat);
     const Regularisation none = make_regularisation(settings, rate, 0.);
