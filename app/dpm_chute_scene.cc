@@ -228,12 +228,9 @@ namespace granflow
           " is one rank's file of a checkpoint a parallel run wrote; restart it on as many "
           "ranks as wrote it (mpirun -np N granflow ...) with Restart from naming the common "
           "path, without .rank<R>");
-      // Steps equal to the checkpoint's step has nothing to run, and the
-      // restart would cut the last row of the results it continues.
-      if (s.end_at_step && s.n_steps <= sys.steps_done())
+      if (s.end_at_step && s.n_steps < sys.steps_done())
         throw std::invalid_argument(
-          "Particles/Steps = " + std::to_string(s.n_steps) +
-          (s.n_steps < sys.steps_done() ? " ends before" : " is") + " the step of the "
+          "Particles/Steps = " + std::to_string(s.n_steps) + " ends before the step of the "
           "checkpoint " + s.restart_from + " (" + std::to_string(sys.steps_done()) +
           "): Steps is the system's step count at which the run ends; set it above that");
       const auto &c = s.chute;

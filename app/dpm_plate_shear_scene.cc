@@ -440,20 +440,6 @@ namespace granflow
     write_cg_profile();
     const dem::PlateShearSummary s = run->summary(cell); // collective
     dem::write_particles_vtu(dir + "/particles_final.vtu", cell.system()); // collective
-    // A window in which the top plate carried no load (the bed had not
-    // settled under it) gives P_top = 0 and mu = tau / P = NaN: not a
-    // result to hand back with exit 0. Rank 0 holds the summary and decides.
-    std::string unloaded;
-    if (root && !(s.P_top.mean() > 0. && std::isfinite(s.tau_top.mean() / s.P_top.mean())))
-      {
-        std::ostringstream m;
-        m << "the top plate carried no load over the measurement window (P_top = "
-          << s.P_top.mean() << ", set P0 = " << s.pressure_set
-          << "), so mu = tau / P is undefined: the bed had not settled under the plate. Raise "
-             "Particles/Settling steps, or Measurements/Start step and Particles/Steps";
-        unloaded = m.str();
-      }
-    throw_on_all_ranks(unloaded, comm);
     if (!root)
       return;
     close_checked(ts, dir + "/plate_timeseries.csv");

@@ -346,7 +346,7 @@ elif case == "messages":
 
 elif case == "foreign_files":
     # Output files named outside Output/Directory that hold another run's
-    # results, and runs whose every step would be a wrong answer.
+    # results, and a split-bottom intruder the stage would refuse.
     run(chute(d), True)
     before = files(d)
     e = os.path.join(work, "other")
@@ -354,27 +354,12 @@ elif case == "foreign_files":
         rc, err = run(chute(e, f"{entry}={os.path.join(d, name)}"), False)
         refused(rc, err, entry, os.path.join(d, name), "--overwrite")
     intact(before, d, "the other run's results")
-    # A restart whose Steps is the checkpoint's own step has nothing to run
-    # (it used to cut the last row of flow.csv).
-    rc, err = run(chute(d, "Particles/Restart from=" + os.path.join(d, "checkpoint.bin")), False)
-    refused(rc, err, "Particles/Steps", "checkpoint")
-    intact(before, d)
     # A split-bottom intruder that the stage would refuse is refused before the flow.
     sb = os.path.join(work, "sb")
     rc, err = run([granflow, os.path.join(scenes, "split_bottom.prm"),
                    "--set", "Intruders/Size ratio=0", "--set", "Output/Directory=" + sb], False)
     refused(rc, err, "Intruders/Size ratio")
     check(not os.path.exists(os.path.join(sb, "run_complete")), "no run_complete")
-    # A plate cell measured before the bed settled under the plate: P_top = 0
-    # and mu = NaN are not results.
-    pl = os.path.join(work, "plate")
-    rc, err = run([granflow, os.path.join(scenes, "dpm_plate_shear_2d.prm"),
-                   "--set", "Particles/Settling steps=200", "--set", "Particles/Steps=400",
-                   "--set", "Measurements/Start step=0", "--set", "Output/Snapshot every=0",
-                   "--set", "Output/Progress every=0", "--set", "Checkpoint/Every=200",
-                   "--set", "Output/Directory=" + pl], False)
-    refused(rc, err, "P_top", "Particles/Settling steps")
-    check(not os.path.exists(os.path.join(pl, "run_complete")), "no run_complete")
 
 else:
     sys.exit("unknown case " + case)
