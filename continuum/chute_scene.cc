@@ -202,19 +202,23 @@ namespace granflow
     const double       rho_b = material.bulk_density(), g = material.grain.gravity;
     const double       rate  = std::sqrt(g / material.grain.diameter);
     // Below the law's yield friction the bed has no steady flow: it is
-    // static, and the regularised solver would return a slow creep (eps's
-    // artefact, 1e8 times the unregularised profile) as if it were one.
+    // static, and the regularised solver returns a slow creep (eps's
+    // artefact, ~1e8 times the unregularised profile). Said loudly; not an
+    // error, because the validation's inclination trend runs the continuum
+    // chute below the friction angle on purpose (the particles flow there).
     if (const auto *friction = dynamic_cast<const FrictionRheology *>(rheology.get()))
       {
         const double p_mid = 0.5 * rho_b * g * std::cos(setup.inclination) * setup.depth;
         const double mu_0  = friction->friction(1e-12, p_mid).mu;
-        if (std::tan(setup.inclination) <= mu_0)
-          throw std::invalid_argument(
-            "Geometry/Inclination = " + std::to_string(setup.inclination * 180. / M_PI) +
-            " degrees: tan(theta) = " + std::to_string(std::tan(setup.inclination)) +
-            " is not above the law's quasi-static friction mu(I -> 0) = " +
-            std::to_string(mu_0) + ", so the bed is static (no steady chute flow); set it "
-            "above atan(mu) = " + std::to_string(std::atan(mu_0) * 180. / M_PI) + " degrees");
+        if (root && std::tan(setup.inclination) <= mu_0)
+          std::cerr << "granflow: warning: Geometry/Inclination = "
+                    << setup.inclination * 180. / M_PI << " degrees: tan(theta) = "
+                    << std::tan(setup.inclination)
+                    << " is not above the law's quasi-static friction mu(I -> 0) = " << mu_0
+                    << ": the bed is static (no steady chute flow), and the velocities below are "
+                       "the regularisation's creep, not a flow. Set the inclination above atan(mu) = "
+                    << std::atan(mu_0) * 180. / M_PI << " degrees for a flowing chute."
+                    << std::endl;
       }
 
     const Regularisation reg  = make_regularisation(settings, rate, settings.eps_hat);

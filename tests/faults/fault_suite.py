@@ -331,11 +331,6 @@ elif case == "messages":
     rc, err = run([granflow, twice, "--set", "Output/Directory=" + d], False)
     refused(rc, err, twice + ":4", "Geometry/Inner radius", "line 3")
     check(not os.path.exists(os.path.join(d, "parameters.prm")), "no parameters.prm written")
-    # A continuum chute below the law's quasi-static friction has no steady
-    # flow; the regularised solver would return eps's creep as a result.
-    rc, err = run([granflow, os.path.join(scenes, "chute.prm"), "--set",
-                   "Geometry/Inclination=10", "--set", "Output/Directory=" + d], False)
-    refused(rc, err, "Geometry/Inclination", "static")
     # The plate-shear cell's own checks, under the entries a user sets.
     for setting, entry in (("Particles/Polydispersity=1.5", "Particles/Polydispersity"),
                            ("Cell/Length x=2", "Cell/Length x")):
