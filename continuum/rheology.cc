@@ -192,16 +192,15 @@ namespace granflow
     return q;
   }
 
-  double regularised_gdot(const Regularisation &reg, double two_D_D)
-  {
-    const double g = std::sqrt(std::max(two_D_D, 0.) + reg.eps * reg.eps);
-    return g > reg.gdot_floor ? g : reg.gdot_floor;
-  }
-
   double floored_gdot(const Regularisation &reg, double two_D_D)
   {
     const double g = std::sqrt(std::max(two_D_D, 0.));
     return g > reg.gdot_floor ? g : reg.gdot_floor;
+  }
+
+  double regularised_gdot(const Regularisation &reg, double two_D_D)
+  {
+    return floored_gdot(reg, std::max(two_D_D, 0.) + reg.eps * reg.eps);
   }
 
   RegularisedViscosity regularised_viscosity(const Rheology &rheology,
