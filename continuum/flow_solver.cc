@@ -256,6 +256,9 @@ namespace granflow
     FE_Q<dim>                     fe_scalar{2};
     DoFHandler<dim>               dof_scalar{tria};
     TrilinosWrappers::MPI::Vector recovered_log_eta, recovered_log_gdot;
+    // Their gradients, each component L2-projected onto the same continuous
+    // space (a global gradient recovery): continuous across cell faces.
+    std::array<TrilinosWrappers::MPI::Vector, dim> recovered_grad_log_eta, recovered_grad_log_gdot;
     bool                          recovered = false;
     void recover_fields();
 
@@ -1563,6 +1566,19 @@ namespace granflow
         throw;
       }
     write_newton_history(dir + "/newton_history.csv");
+    // The viscosity contrast is what the linear solver has to bridge (a
+    // creeping plug under mu(I) spans ~1/eps_hat): printed so that a run's
+    // iteration counts can be read against it (benchmarks/solver).
+    double eta_lo = std::numeric_limits<double>::infinity(), eta_hi = 0.;
+    for_each_quadrature_point(impl->fe.degree + 1,
+                              [&](const Point<dim> &, double, const PointFields &pf) {
+                                eta_lo = std::min(eta_lo, pf.eta);
+                                eta_hi = std::max(eta_hi, pf.eta);
+                              });
+    eta_lo = Utilities::MPI::min(eta_lo, impl->comm);
+    eta_hi = Utilities::MPI::max(eta_hi, impl->comm);
+    impl->pcout << "Viscosity at the quadrature points: " << eta_lo << " to " << eta_hi
+                << " Pa s (contrast " << eta_hi / eta_lo << ")" << std::endl;
     if (impl->settings.write_vtu)
       write_vtu(dir);
     recover_fields();
@@ -1722,17 +1738,24 @@ namespace granflow
                                update_values | update_gradients);
             sfev.reinit(scell);
             std::vector<double>         q(1);
-            std::vector<Tensor<1, dim>> dq(1);
             const TrilinosWrappers::MPI::Vector *fields_[2] = {&m.recovered_log_eta,
                                                                &m.recovered_log_gdot};
+            const std::array<TrilinosWrappers::MPI::Vector, dim> *grads_[2] = {
+              &m.recovered_grad_log_eta, &m.recovered_grad_log_gdot};
             for (unsigned int f = 0; f < 2; ++f)
               {
                 sfev.get_function_values(*fields_[f], q);
-                sfev.get_function_gradients(*fields_[f], dq);
                 const double value_ = std::exp(q[0]);
                 rec[4 * f] = value_;
                 for (unsigned int j = 0; j < 3; ++j)
-                  rec[4 * f + 1 + j] = j < dim ? value_ * dq[0][j] : 0.;
+                  {
+                    rec[4 * f + 1 + j] = 0.;
+                    if (j < dim)
+                      {
+                        sfev.get_function_values((*grads_[f])[j], q);
+                        rec[4 * f + 1 + j] = value_ * q[0];
+                      }
+                  }
               }
           }
         std::copy(rec, rec + 8, out + 22);
@@ -1855,6 +1878,80 @@ namespace granflow
         hanging.distribute(x);
         f.second->reinit(s_owned, s_relevant, comm);
         *f.second = x;
+      }
+
+    // The gradient of a continuous Q2 field jumps across cell faces, and a
+    // force built on it (the lift along grad eta) then jumps too: an
+    // adaptive integrator halves its step at such a face without end, and
+    // a path whose force changes sign there sticks to the face. Each
+    // component of grad q is therefore projected onto the same continuous
+    // space, with the same mass matrix: M d_j = int (dq/dx_j) phi.
+    FEValues<dim> gfev(mapping, fe_scalar, quadrature, update_values | update_gradients |
+                                                          update_quadrature_points |
+                                                          update_JxW_values);
+    std::vector<Tensor<1, dim>> dq_eta(n_q), dq_gdot(n_q);
+    std::array<TrilinosWrappers::MPI::Vector, dim> bg_eta, bg_gdot;
+    for (unsigned int j = 0; j < dim; ++j)
+      {
+        bg_eta[j].reinit(s_owned, comm);
+        bg_gdot[j].reinit(s_owned, comm);
+      }
+    std::array<Vector<double>, dim> cell_g_eta, cell_g_gdot;
+    for (unsigned int j = 0; j < dim; ++j)
+      {
+        cell_g_eta[j].reinit(n_s);
+        cell_g_gdot[j].reinit(n_s);
+      }
+    for (const auto &scell : dof_scalar.active_cell_iterators())
+      if (scell->is_locally_owned())
+        {
+          gfev.reinit(scell);
+          gfev.get_function_gradients(recovered_log_eta, dq_eta);
+          gfev.get_function_gradients(recovered_log_gdot, dq_gdot);
+          for (unsigned int j = 0; j < dim; ++j)
+            {
+              cell_g_eta[j]  = 0.;
+              cell_g_gdot[j] = 0.;
+            }
+          for (unsigned int q = 0; q < n_q; ++q)
+            {
+              const double w = gfev.JxW(q) * kinematics.weight(gfev.quadrature_point(q));
+              for (unsigned int i = 0; i < n_s; ++i)
+                {
+                  const double phi_w = gfev.shape_value(i, q) * w;
+                  for (unsigned int j = 0; j < dim; ++j)
+                    {
+                      cell_g_eta[j](i) += phi_w * dq_eta[q][j];
+                      cell_g_gdot[j](i) += phi_w * dq_gdot[q][j];
+                    }
+                }
+            }
+          scell->get_dof_indices(indices);
+          for (unsigned int j = 0; j < dim; ++j)
+            {
+              hanging.distribute_local_to_global(cell_g_eta[j], indices, bg_eta[j]);
+              hanging.distribute_local_to_global(cell_g_gdot[j], indices, bg_gdot[j]);
+            }
+        }
+    for (unsigned int j = 0; j < dim; ++j)
+      {
+        const std::pair<TrilinosWrappers::MPI::Vector *, TrilinosWrappers::MPI::Vector *> g_[2] = {
+          {&bg_eta[j], &recovered_grad_log_eta[j]}, {&bg_gdot[j], &recovered_grad_log_gdot[j]}};
+        for (const auto &f : g_)
+          {
+            f.first->compress(VectorOperation::add);
+            TrilinosWrappers::MPI::Vector x(s_owned, comm);
+            const double norm_b = f.first->l2_norm();
+            if (norm_b > 0.)
+              {
+                SolverControl control(5000, 1e-13 * norm_b);
+                SolverCG<TrilinosWrappers::MPI::Vector> cg(control);
+                cg.solve(mass, x, *f.first, jacobi);
+              }
+            hanging.distribute(x);
+            f.second->reinit(s_owned, s_relevant, comm);
+            *f.second = x;
+          }
       }
     recovered = true;
   }

@@ -55,8 +55,9 @@ namespace granflow
     /// Recovered (continuous) viscosity and shear rate and their gradients,
     /// filled by evaluate() once recover_fields() has run (NaN before):
     /// log(eta) and log(|gdot|_reg) are L2-projected onto a continuous Q2
-    /// field, eta_recovered = exp(q_eta), grad_eta = eta_recovered grad q_eta
-    /// (the exact gradient of the recovered field), likewise for gdot.
+    /// field, eta_recovered = exp(q_eta), grad_eta = eta_recovered d_eta
+    /// with d_eta the L2 projection of grad q_eta onto the same continuous
+    /// field (so grad_eta has no jumps across cell faces), likewise for gdot.
     double eta_recovered = std::numeric_limits<double>::quiet_NaN();
     std::array<double, 3> grad_eta{};
     double gdot_recovered = std::numeric_limits<double>::quiet_NaN();

@@ -151,6 +151,11 @@ TEST(SolutionBaseFlow, RecoveredGradientsMatchFiniteDifferences)
         const auto cyl = coupling::to_cylindrical(y);
         return c.flow->cylindrical_fields(cyl.r, cyl.z);
       };
+      // The recovered gradient is the projection of the recovered field's
+      // own gradient: close to it inside a cell, not equal. The difference
+      // is of the order of that gradient's jumps across the faces, which on
+      // this coarse mesh (H/6 per cell) reach 20 % of |grad| (measured at
+      // r = 0.05 for |gdot|).
       for (int j = 0; j < 3; ++j)
         {
           Vec3 xp = x, xm = x;
@@ -158,10 +163,10 @@ TEST(SolutionBaseFlow, RecoveredGradientsMatchFiniteDifferences)
           xm[j] -= h;
           const auto p = eta_rec(xp), m = eta_rec(xm);
           EXPECT_LT(std::abs((p.eta_recovered - m.eta_recovered) / (2. * h) - s.grad_eta[j]),
-                    1e-5 * intruder::norm(s.grad_eta))
+                    0.3 * intruder::norm(s.grad_eta))
             << "r " << r << " d eta/dx_" << j;
           EXPECT_LT(std::abs((p.gdot_recovered - m.gdot_recovered) / (2. * h) - s.grad_gdot[j]),
-                    1e-5 * intruder::norm(s.grad_gdot))
+                    0.3 * intruder::norm(s.grad_gdot))
             << "r " << r << " d gdot/dx_" << j;
         }
       // The recovered field follows the raw one (log-projection: within a
@@ -173,6 +178,33 @@ TEST(SolutionBaseFlow, RecoveredGradientsMatchFiniteDifferences)
   // eta points inward (-r) at the inner flank of the band near the surface.
   const auto inner = c.flow->cylindrical_fields(0.07, 0.018);
   EXPECT_LT(inner.grad_eta[0], 0.);
+}
+
+TEST(SolutionBaseFlow, RecoveredGradientsAreContinuousAcrossCellFaces)
+{
+  // The cell above has 6 uniform axial cells away from the split: z = H/2
+  // is a face. The gradient of the recovered field jumps there; the
+  // recovered gradient (which the lift is built on) must not.
+  const Cell   c("test_output/grad_eta_faces");
+  const double H = c.problem.height, zf = 0.5 * H, d = 1e-4 * H;
+  double       largest_raw_jump = 0.;
+  for (const double r : {0.03, 0.05, 0.078, 0.0905})
+    {
+      const auto below = c.flow->cylindrical_fields(r, zf - 1e-9 * H);
+      const auto above = c.flow->cylindrical_fields(r, zf + 1e-9 * H);
+      const double scale = std::hypot(below.grad_eta[0], below.grad_eta[1]);
+      ASSERT_GT(scale, 0.) << r;
+      for (int j = 0; j < 2; ++j)
+        EXPECT_LT(std::abs(above.grad_eta[j] - below.grad_eta[j]), 1e-5 * scale)
+          << "r " << r << " d eta/dx_" << j;
+      // One-sided differences of the recovered value on either side.
+      const auto lo = c.flow->cylindrical_fields(r, zf - d), hi = c.flow->cylindrical_fields(r, zf + d);
+      const double slope_below = (below.eta_recovered - lo.eta_recovered) / d;
+      const double slope_above = (hi.eta_recovered - above.eta_recovered) / d;
+      largest_raw_jump = std::max(largest_raw_jump, std::abs(slope_above - slope_below) / scale);
+    }
+  // Proof that the face is one: the value's own slope breaks there.
+  EXPECT_GT(largest_raw_jump, 1e-3);
 }
 
 TEST(SolutionBaseFlow, IntruderRunsEndWithAnEventAndWriteTheirFiles)
@@ -190,16 +222,13 @@ TEST(SolutionBaseFlow, IntruderRunsEndWithAnEventAndWriteTheirFiles)
       c.prm.enter_subsection("Uncertainty");
       c.prm.set("Samples", "0");
       c.prm.leave_subsection();
-      // Known open fault: in this coarse cell the inertial integrator stalls
-      // (max_steps within 0.03 s of the release) once the lift is on, with
-      // either lift law; the overdamped one does not. Suspected, not yet
-      // shown: the lift's grad eta, recovered from the FE field, jumps
-      // across cell faces and the exponential step's error control cannot
-      // pass such a jump. The lift is off for the inertial paths until the
-      // cause is found and fixed.
+      // Both integrators with the lift on: in this coarse cell the inertial
+      // one used to stall (max_steps within 0.03 s of the release) while the
+      // lift was built on the gradient of the recovered eta, which jumps
+      // across cell faces. The recovered gradient is continuous.
       c.prm.enter_subsection("Dissertation");
-      c.prm.set("c_Lx", std::string(mode) == "inertial" ? "0" : "4.51");
-      c.prm.set("c_Lz", std::string(mode) == "inertial" ? "0" : "4.51");
+      c.prm.set("c_Lx", "4.51");
+      c.prm.set("c_Lz", "4.51");
       c.prm.leave_subsection();
       c.prm.leave_subsection();
       const auto st = coupling::parse_intruder_parameters(c.prm, c.annulus, c.problem.omega);
