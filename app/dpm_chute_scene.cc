@@ -6,6 +6,7 @@
 
 #include "dem/checkpoint.h"
 #include "dem/chute_bed.h"
+#include "dem/memory_guard.h"
 #include "dem/chute_scene.h"
 #include "dem/particle_handler_exchange.h"
 
@@ -22,6 +23,12 @@
 namespace granflow
 {
   using namespace dealii::Patterns;
+
+  namespace
+  {
+    // A data file brings its own box; these defaults tell "not set" apart.
+    constexpr const char *default_length_x = "20", *default_length_y = "8.9";
+  } // namespace
 
   void declare_dpm_chute_parameters(dealii::ParameterHandler &prm)
   {
@@ -81,10 +88,13 @@ namespace granflow
     prm.enter_subsection("Chute");
     prm.declare_entry("Inclination", "22", Double(0., 90.), "theta [degrees]");
     prm.declare_entry("Gravity", "1", Double(0.), "g [chute units: 1]");
-    prm.declare_entry("Length x", "20", Double(0.),
-                      "Periodic length along the flow of a generated bed [d_b]");
-    prm.declare_entry("Length y", "8.9", Double(0.),
-                      "Periodic length across the flow of a generated bed [d_b]");
+    prm.declare_entry("Length x", default_length_x, Double(0.),
+                      "Periodic length along the flow of a generated bed; with a Data file "
+                      "the file's box is used, and a value other than the default must match "
+                      "it [d_b]");
+    prm.declare_entry("Length y", default_length_y, Double(0.),
+                      "Periodic length across the flow of a generated bed; with a Data file "
+                      "as Length x [d_b]");
     prm.declare_entry("Base particle diameter", "1.7", Double(0.),
                       "Diameter of the fixed spheres of a generated bed's rough base [d_b]");
     prm.leave_subsection();
@@ -390,6 +400,8 @@ namespace granflow
         ": the intruders would not be measured at all (intruders.csv of NaNs); lower the start "
         "step or run longer");
     const bool generated = s.data_file.empty() && s.restart_from.empty(); // before it is read
+    if (generated)
+      dem::check_particles_fit_in_memory(bed.n_flowing, "Particles/Number");
     const std::uint64_t spin_up_steps =
       !s.restart_from.empty() ? 0 : spin_up_entry >= 0 ? spin_up_entry : generated ? 100000 : 0;
     if (!s.restart_from.empty() && spin_up_entry > 0)
@@ -427,6 +439,22 @@ namespace granflow
           {
             throw std::invalid_argument(std::string("Particles/Data file: ") + e.what());
           }
+        // The file's box is the run's: a length set to something else would
+        // be shown in parameters.prm but not used.
+        const double file_length[2] = {s.initial_state->hi.x - s.initial_state->lo.x,
+                                       s.initial_state->hi.y - s.initial_state->lo.y};
+        const double entry_length[2] = {bed.length_x, bed.length_y};
+        const char  *entry_name[2]   = {"Length x", "Length y"};
+        const double default_length[2] = {std::stod(default_length_x), std::stod(default_length_y)};
+        for (int k = 0; k < 2; ++k)
+          if (entry_length[k] != default_length[k] &&
+              std::abs(entry_length[k] - file_length[k]) > 1e-9 * file_length[k])
+            throw std::invalid_argument(
+              "Chute/" + std::string(entry_name[k]) + " = " + std::to_string(entry_length[k]) +
+              " but the box of Particles/Data file " + s.data_file + " is " +
+              std::to_string(file_length[k]) +
+              " long: a data file's box is used as it is; leave the entry out or set it to " +
+              std::to_string(file_length[k]));
         s.data_file.clear();
       }
     if (!s.restart_from.empty())

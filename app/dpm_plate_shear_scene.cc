@@ -6,6 +6,7 @@
 
 #include "dem/cg_depth_profile.h"
 #include "dem/checkpoint.h"
+#include "dem/memory_guard.h"
 #include "dem/output_check.h"
 #include "dem/particle_handler_exchange.h"
 #include "dem/particle_snapshots.h"
@@ -234,6 +235,7 @@ namespace granflow
     prm.enter_subsection("Particles");
     q.dimension                  = prm.get_integer("Dimension");
     q.n_particles                = prm.get_integer("Number");
+    dem::check_particles_fit_in_memory(q.n_particles, "Particles/Number");
     q.insertion_packing_fraction = prm.get_double("Insertion solids fraction");
     o.settling_steps             = prm.get_integer("Settling steps");
     o.shear_steps                = prm.get_integer("Steps");
@@ -440,8 +442,27 @@ namespace granflow
     write_cg_profile();
     const dem::PlateShearSummary s = run->summary(cell); // collective
     dem::write_particles_vtu(dir + "/particles_final.vtu", cell.system()); // collective
+    // mu = tau / P needs a loaded plate: without one the summary's mu is
+    // NaN or meaningless, and the run must not end as if it had a result.
+    std::string unloaded;
+    if (s.P_top.count() == 0)
+      unloaded = "no shear step was sampled: Particles/Steps does not reach past "
+                 "Measurements/Start step";
+    else if (!(s.P_top.mean() > 0.))
+      {
+        std::ostringstream m;
+        m << "the top plate carried no load over the sampled steps (mean P_top = "
+          << s.P_top.mean() << ", P0 = " << s.pressure_set
+          << "): the bed never reached the plate. Raise Particles/Settling steps so that "
+             "the plate comes to rest on the bed, or Particles/Number for a taller bed";
+        unloaded = m.str();
+      }
     if (!root)
-      return;
+      {
+        if (!unloaded.empty())
+          throw std::runtime_error("plate shear: " + unloaded);
+        return;
+      }
     close_checked(ts, dir + "/plate_timeseries.csv");
     // Whole or not at all (a full disk names the file).
     const auto write = [&](const std::string &name, auto &&fill) {
@@ -460,6 +481,9 @@ namespace granflow
               << (cg_profile ? "cg_profile.csv, " : "")
               << (snapshots.entries().empty() ? "" : "particles.pvd, ") << "particles_final.vtu)"
               << std::endl;
+    if (!unloaded.empty())
+      throw std::runtime_error("plate shear: " + unloaded + ". The files in " + dir +
+                               " are written for inspection, but mu_top is undefined.");
   }
   } // namespace
 } // namespace granflow

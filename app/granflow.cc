@@ -49,7 +49,8 @@ namespace
          "written once the scene has checked its inputs: a rejected input leaves it as it was.\n"
          "A run that ends well writes OUTPUT/run_complete; a folder holding one is refused\n"
          "(its results would be lost) unless\n"
-         "  --overwrite   replace the finished run's results (or GRANFLOW_OVERWRITE=1 in the\n"
+         "  --overwrite   replace the finished run's results, which are moved to\n"
+         "                OUTPUT/previous_run/ first (or GRANFLOW_OVERWRITE=1 in the\n"
          "                environment, for scripts that regenerate results on purpose)\n"
          "or the run continues a checkpoint of that folder (DPM: Particles/Restart from).\n"
          "A run locks its folder (OUTPUT/.granflow.lock): a second run into it is refused.\n";
@@ -126,12 +127,24 @@ namespace
     if (node_bytes > 0 && bytes > available)
       {
         m.precision(3);
-        m << "Solver/Global refinements = " << refinements << " does not fit in memory: "
-          << coarse << " coarse cells refined " << refinements << " times are " << cells
-          << " cells, about " << dofs << " DoFs, which need at least " << bytes / 1e9
-          << " GB, and the run has " << available / 1e9
-          << " GB; lower Global refinements (each step multiplies the mesh by "
-          << (1u << dim) << ") or the coarse cells, or run on more nodes";
+        // Name what makes the mesh too large: the refinements, or (with few
+        // of them) the coarse mesh's cell counts in Geometry.
+        const bool coarse_too_large = bytes / std::pow(2., dim * refinements) > available;
+        if (coarse_too_large)
+          m << "the coarse mesh does not fit in memory: the Geometry cell counts give " << coarse
+            << " coarse cells (" << cells << " after " << refinements
+            << " global refinements)";
+        else
+          m << "Solver/Global refinements = " << refinements << " does not fit in memory: "
+            << coarse << " coarse cells refined " << refinements << " times are " << cells
+            << " cells";
+        m << ", about " << dofs << " DoFs, which need at least "
+          << bytes / 1e9 << " GB, and the run has " << available / 1e9 << " GB; "
+          << (coarse_too_large ? "lower the Geometry cell counts (Radial, Axial, Azimuthal "
+                                 "cells, or the chute's cells)" :
+                                 "lower Global refinements (each step multiplies the mesh by " +
+                                   std::to_string(1u << dim) + ") or the coarse cells")
+          << ", or run on more nodes";
       }
     granflow::throw_on_all_ranks(m.str(), comm);
   }

@@ -6,6 +6,7 @@
 #include "dem/output_check.h"
 
 #include <algorithm>
+#include <vector>
 #include <cerrno>
 #include <csignal>
 #include <cstring>
@@ -79,29 +80,28 @@ namespace granflow
       return 0;
     }
 
-    /// Takes the lock of folder `dir`; returns its descriptor, or throws an
-    /// InputError naming the run that holds it. Locked with flock, which the
-    /// kernel releases when its process ends: a lock file left by a killed
-    /// run does not lock.
-    int take_lock(const std::string &dir)
+    /// Takes the lock file `path` of `what` (an output folder, or a file a
+    /// run writes outside its folder); returns its descriptor, or throws an
+    /// InputError naming the run that holds it and `way_out`. Locked with
+    /// flock, which the kernel releases when its process ends: a lock file
+    /// left by a killed run does not lock.
+    int take_lock_file(const std::string &path, const std::string &what,
+                       const std::string &writable_hint, const std::string &way_out)
     {
-      const std::string path = dir + "/" + OutputFolder::lock_name;
       for (int attempt = 0; attempt < 10; ++attempt)
         {
           const int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
           if (fd < 0)
             throw OutputError("cannot create the lock file " + path + ": " + std::strerror(errno) +
-                              " (is Output/Directory " + dir + " writable?)");
+                              " (" + writable_hint + ")");
           const std::string before = read_all(path);
           if (::flock(fd, LOCK_EX | LOCK_NB) != 0)
             {
               ::close(fd);
               const long pid = pid_in(read_all(path));
-              throw InputError("output folder " + dir + " is in use by another granflow run" +
+              throw InputError(what + " is in use by another granflow run" +
                                (pid ? " (process " + std::to_string(pid) + ")" : std::string()) +
-                               ", which holds its lock file " + path +
-                               "; wait for that run to end or set Output/Directory to another "
-                               "folder");
+                               ", which holds its lock file " + path + "; " + way_out);
             }
           // The file may have been removed by the run that released it just
           // now: then lock the new one.
@@ -130,8 +130,16 @@ namespace granflow
             }
           return fd;
         }
-      throw InputError("cannot lock output folder " + dir + " (its lock file " + path +
-                       " keeps changing)");
+      throw InputError("cannot lock " + what + " (its lock file " + path + " keeps changing)");
+    }
+
+    /// The lock of output folder `dir`.
+    int take_lock(const std::string &dir)
+    {
+      return take_lock_file(dir + "/" + OutputFolder::lock_name, "output folder " + dir,
+                            "is Output/Directory " + dir + " writable?",
+                            "wait for that run to end or set Output/Directory to another "
+                            "folder");
     }
 
     std::string now_utc()
@@ -189,7 +197,8 @@ namespace granflow
 
   OutputFolder::OutputFolder(const std::string &dir, MPI_Comm comm, bool overwrite,
                              bool continues, std::string record)
-    : dir_(dir), comm_(comm), overwrite_(overwrite), record_(std::move(record))
+    : dir_(dir), comm_(comm), overwrite_(overwrite), continues_(continues),
+      record_(std::move(record))
   {
     int rank = 0;
     MPI_Comm_rank(comm, &rank);
@@ -238,16 +247,38 @@ namespace granflow
     current_folder = this;
   }
 
-  void OutputFolder::check_file_outside(const std::string &entry, const std::string &path) const
+  void OutputFolder::check_file_outside(const std::string &entry, const std::string &path)
   {
     std::error_code ea, eb, ee;
     const fs::path file = fs::weakly_canonical(fs::absolute(path), ea);
     const fs::path dir  = fs::weakly_canonical(fs::absolute(dir_), eb);
-    if (ea || eb || overwrite_ || !fs::exists(file, ee))
+    if (ea || eb)
       return;
     // Inside the folder (or below it) the folder's own protection applies.
     const auto mismatch = std::mismatch(dir.begin(), dir.end(), file.begin(), file.end());
     if (mismatch.first == dir.end())
+      return;
+    // Outside it, two runs could write the same file at once (neither
+    // finds it at the start): the file gets a lock of its own, held for
+    // the run (rank 0 writes the run's files).
+    // Collective, like every caller: rank 0's refusal is every rank's.
+    const std::string lock = file.string() + ".granflow.lock";
+    std::string       refusal;
+    if (root_ && std::none_of(outside_locks_.begin(), outside_locks_.end(),
+                              [&](const auto &held) { return held.second == lock; }))
+      try
+        {
+          outside_locks_.emplace_back(
+            take_lock_file(lock, entry + " = " + path, "is the folder of " + path + " writable?",
+                           "wait for that run to end or choose another file"),
+            lock);
+        }
+      catch (const std::exception &e)
+        {
+          refusal = e.what();
+        }
+    throw_on_all_ranks(refusal, comm_);
+    if (overwrite_ || !fs::exists(file, ee))
       return;
     throw InputError(entry + " = " + path + " lies outside Output/Directory " + dir_ +
                      " and exists already: granflow does not replace a file that may be "
@@ -265,6 +296,12 @@ namespace granflow
   {
     if (current_folder == this)
       current_folder = nullptr;
+    for (const auto &[fd, path] : outside_locks_)
+      {
+        std::error_code ec;
+        fs::remove(path, ec); // still held: nobody locks it meanwhile
+        ::close(fd);
+      }
     if (lock_fd_ >= 0)
       {
         std::signal(SIGINT, SIG_DFL);
@@ -292,6 +329,8 @@ namespace granflow
             old_record_ = read_all(record);
           if ((had_marker_ = fs::exists(marker, ec)))
             old_marker_ = read_all(marker);
+          if (had_marker_ && overwrite_ && !continues_)
+            move_previous_run();
           fs::remove(marker, ec);
           // Whole or not at all: a record cut short would repeat another run.
           dem::write_file_atomically(dir_ + "/parameters.prm", record_);
@@ -301,6 +340,64 @@ namespace granflow
           error = e.what();
         }
     throw_on_all_ranks(error, comm_);
+  }
+
+  namespace
+  {
+    /// The entries of `dir` (files, or the subfolders holding them) that the
+    /// run's record names (its inputs: a data file or a state kept from an
+    /// earlier run in the same folder).
+    std::vector<fs::path> files_named_in(const std::string &record, const fs::path &dir)
+    {
+      std::vector<fs::path> named;
+      std::istringstream    in(record);
+      for (std::string line; std::getline(in, line);)
+        {
+          const auto eq = line.find('=');
+          if (line.find("set ") == std::string::npos || eq == std::string::npos)
+            continue;
+          std::string value = line.substr(eq + 1);
+          value             = value.substr(0, value.find('#'));
+          value.erase(0, value.find_first_not_of(" \t"));
+          value.erase(value.find_last_not_of(" \t\r") + 1);
+          std::error_code ec;
+          if (value.empty() || !fs::path(value).is_absolute() || !fs::exists(value, ec))
+            continue;
+          // The entry of `dir` that holds the file (itself, or a subfolder).
+          const fs::path file = fs::weakly_canonical(value, ec);
+          const fs::path relative = file.lexically_relative(dir);
+          if (!ec && !relative.empty() && *relative.begin() != ".." && *relative.begin() != ".")
+            named.push_back(dir / *relative.begin());
+        }
+      return named;
+    }
+  } // namespace
+
+  void OutputFolder::move_previous_run()
+  {
+    // --overwrite replaces a finished run: its files go to previous_run/
+    // (one generation: an older previous_run goes), so that no file of it
+    // stays beside the new results, and a new run that is interrupted
+    // leaves the finished one whole in previous_run/, its run_complete
+    // with it. Files the new run reads (named in its record) stay.
+    const fs::path dir = fs::weakly_canonical(fs::absolute(dir_));
+    const fs::path previous = dir / previous_name;
+    const std::vector<fs::path> inputs = files_named_in(record_, dir);
+    fs::remove_all(previous);
+    fs::create_directory(previous);
+    unsigned int n_moved = 0;
+    for (const auto &entry : fs::directory_iterator(dir))
+      {
+        const fs::path name = entry.path().filename();
+        if (name == lock_name || name == previous_name ||
+            std::find(inputs.begin(), inputs.end(), entry.path()) != inputs.end())
+          continue;
+        fs::rename(entry.path(), previous / name);
+        ++n_moved;
+      }
+    moved_previous_ = true;
+    std::cerr << "granflow: --overwrite: the finished run's " << n_moved << " files moved to "
+              << previous.string() << "/ (an earlier one there is replaced)" << std::endl;
   }
 
   void OutputFolder::mark_complete()
@@ -327,6 +424,29 @@ namespace granflow
     try
       {
         std::error_code ec;
+        if (moved_previous_)
+          {
+            // The refused run's files go (not its inputs); the finished run
+            // comes back.
+            const fs::path dir = fs::weakly_canonical(fs::absolute(dir_));
+            const fs::path previous = dir / previous_name;
+            const std::vector<fs::path> inputs = files_named_in(record_, dir);
+            for (const auto &entry : fs::directory_iterator(dir))
+              {
+                const fs::path name = entry.path().filename();
+                if (name != lock_name && name != previous_name &&
+                    std::find(inputs.begin(), inputs.end(), entry.path()) == inputs.end())
+                  fs::remove_all(entry.path());
+              }
+            for (const auto &entry : fs::directory_iterator(previous))
+              {
+                const fs::path target = dir / entry.path().filename();
+                fs::remove_all(target);
+                fs::rename(entry.path(), target);
+              }
+            fs::remove_all(previous);
+            return;
+          }
         if (had_record_)
           dem::write_file_atomically(dir_ + "/parameters.prm", old_record_);
         else

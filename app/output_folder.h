@@ -16,6 +16,8 @@
 #include <mpi.h>
 
 #include <string>
+#include <utility>
+#include <vector>
 
 namespace granflow
 {
@@ -36,7 +38,9 @@ namespace granflow
     /// Collective, once (later calls do nothing): the run's inputs passed
     /// every check, it is about to write results. Removes the finished-run
     /// marker (the folder's results are being replaced) and writes
-    /// parameters.prm.
+    /// parameters.prm. With --overwrite, a finished run's files are first
+    /// moved to OUTPUT/previous_run/ (not the run's own inputs, nor a run
+    /// that continues the folder's checkpoint).
     void accept_inputs();
     /// Collective: the run has ended well; writes OUTPUT/run_complete.
     void mark_complete();
@@ -49,11 +53,15 @@ namespace granflow
     /// outside this folder, exists already and --overwrite was not given
     /// (an absolute Checkpoint/File or Output/State file into another
     /// run's folder would replace its results without a word).
-    void check_file_outside(const std::string &entry, const std::string &path) const;
+    /// It is also locked for the run (PATH.granflow.lock): a second run
+    /// naming the same file is refused while this one runs.
+    void check_file_outside(const std::string &entry, const std::string &path);
 
-    /// The marker of a finished run, and the lock file.
+    /// The marker of a finished run, the lock file, and the folder that
+    /// --overwrite moves a finished run's files into.
     static constexpr const char *complete_marker = "run_complete";
     static constexpr const char *lock_name = ".granflow.lock";
+    static constexpr const char *previous_name = "previous_run";
 
   private:
     std::string dir_;
@@ -61,7 +69,12 @@ namespace granflow
     bool root_;
     bool accepted_ = false;
     bool overwrite_ = false;
+    bool continues_ = false;
+    bool moved_previous_ = false;
+    void move_previous_run();
     int lock_fd_ = -1;
+    /// Locks of files outside the folder (descriptor, lock file).
+    std::vector<std::pair<int, std::string>> outside_locks_;
     std::string record_;
     /// What accept_inputs() replaced (rank 0): the old record and marker.
     bool had_record_ = false, had_marker_ = false;

@@ -13,7 +13,12 @@
 #include <deal.II/base/exceptions.h>
 #include <deal.II/base/parameter_handler.h>
 
+#include <boost/property_tree/json_parser.hpp>
+#include <boost/property_tree/ptree.hpp>
+
 #include <algorithm>
+#include <filesystem>
+#include <functional>
 #include <fstream>
 #include <iostream>
 #include <iterator>
@@ -90,6 +95,10 @@ namespace granflow
     for (const auto &o : overrides)
       if (trim(o.substr(0, o.find('='))) == "Scene")
         return trim(o.substr(o.find('=') + 1));
+    if (std::filesystem::is_directory(file))
+      throw InputError("'" + file + "' is a folder, not a scene file: give the path of a .prm "
+                       "or .json file (an output folder's record of its run is " +
+                       (std::filesystem::path(file) / "parameters.prm").string() + ")");
     std::ifstream in(file);
     if (!in)
       throw InputError("cannot open scene file '" + file + "'");
@@ -151,6 +160,44 @@ namespace granflow
       declare_dpm_split_bottom_parameters(prm);
   }
 
+  namespace
+  {
+    /// JSON scene files: ParameterHandler keeps the last of two equal keys
+    /// without a word and reads an array as an empty value. The text is read
+    /// as a property tree (which keeps both keys and marks array elements by
+    /// empty keys) and both are refused, naming the entry.
+    void refuse_json_duplicates_and_arrays(const std::string &file)
+    {
+      boost::property_tree::ptree tree;
+      try
+        {
+          boost::property_tree::read_json(file, tree);
+        }
+      catch (const boost::property_tree::json_parser_error &e)
+        {
+          throw InputError(file + ": line " + std::to_string(e.line()) + ": " + e.message());
+        }
+      std::function<void(const boost::property_tree::ptree &, const std::string &)> walk =
+        [&](const boost::property_tree::ptree &node, const std::string &path) {
+          std::map<std::string, int> seen;
+          for (const auto &child : node)
+            {
+              if (child.first.empty())
+                throw InputError(file + ": the value of '" + path +
+                                 "' is a JSON array; give it as one string, as in a .prm file "
+                                 "(for example \"0.07 0.015; 0.08 0.015\")");
+              const std::string name = path.empty() ? child.first : path + "/" + child.first;
+              if (++seen[child.first] == 2)
+                throw InputError(file + ": '" + name +
+                                 "' is given twice; ParameterHandler would keep the last "
+                                 "one without a word: remove one of them");
+              walk(child.second, name);
+            }
+        };
+      walk(tree, "");
+    }
+  } // namespace
+
   void read_scene(dealii::ParameterHandler &prm, const std::string &file,
                   const std::vector<std::string> &overrides)
   {
@@ -159,6 +206,7 @@ namespace granflow
         const bool json = file.size() > 5 && file.substr(file.size() - 5) == ".json";
         if (json)
           {
+            refuse_json_duplicates_and_arrays(file);
             std::ifstream in(file);
             prm.parse_input_from_json(in, false);
           }

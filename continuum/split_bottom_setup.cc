@@ -48,6 +48,17 @@ namespace granflow
       throw std::invalid_argument("Geometry: need 0 < Inner radius < Split radius < Outer radius");
     if (!(s.height > 0.))
       throw std::invalid_argument("Geometry: Fill height must be positive");
+    // The cell is studied up to H/R_s ~ 1 (Table 6.1's deepest fill is
+    // 0.94 R_s; above ~0.7 the band closes below the surface, the dome
+    // regime). Far beyond, the coarse mesh's cells turn into needles and
+    // the linear solver fails with a message that does not say why.
+    if (s.height > 2. * s.split_radius)
+      throw std::invalid_argument(
+        "Geometry: Fill height = " + std::to_string(s.height) + " m is " +
+        std::to_string(s.height / s.split_radius) +
+        " Split radius; the split-bottom cell is solved for H/R_s up to 2 (experiments and "
+        "the dissertation: up to ~1, the dome regime from ~0.7): lower the Fill height or "
+        "raise the radii");
     if (!std::isfinite(s.omega))
       throw std::invalid_argument("Driving: Angular velocity must be finite");
     return s;

@@ -132,7 +132,9 @@ RunReport run(DemSystem &system, const RunOptions &options)
     if (options.csv && write)
       write_csv_row(*options.csv, report.samples.back());
   };
-  take(options.csv_first);
+  // A run of zero steps (a restart that ends at its checkpoint's step) has
+  // its end sample here: written even where the schedule would skip it.
+  take(options.csv_first || options.n_steps == 0);
   const auto t0 = std::chrono::steady_clock::now();
   if (options.checkpoint_every > 0 && options.checkpoint_path.empty())
     throw std::invalid_argument("granflow::dem: checkpoints requested without a path");

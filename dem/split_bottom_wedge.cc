@@ -2,6 +2,7 @@
 
 #include "dem/binary_io.h"
 #include "dem/checkpoint.h"
+#include "dem/memory_guard.h"
 #include "dem/rough_wall.h"
 #include "dem/wedge_exchange.h"
 
@@ -157,8 +158,11 @@ void SplitBottomWedge::build(const std::vector<IntruderSpec> &specs)
   const double r_hi = R_o - r_f - 0.5 * d * (1.0 + q_.polydispersity) - 0.05;
   const double sector = sector_area(R_i, R_o);
   const double v_mean = M_PI / 6.0 * d * d * d * (1.0 + q_.polydispersity * q_.polydispersity);
-  n_bulk_ = static_cast<std::size_t>(std::llround(
-    q_.settled_packing_fraction * (sector * q_.fill_height - intruder_volume) / v_mean));
+  const double n_bulk =
+    q_.settled_packing_fraction * (sector * q_.fill_height - intruder_volume) / v_mean;
+  check_particles_fit_in_memory(n_bulk, "granflow::dem: split-bottom wedge: Cell/Fill height "
+                                        "(with the Cell's radii and Wedge angle)");
+  n_bulk_ = static_cast<std::size_t>(std::llround(n_bulk));
   const double z_lo = r_f + 0.5 * d * (1.0 + q_.polydispersity) + 0.05;
   const double z_hi =
     z_lo + n_bulk_ * v_mean / (q_.insertion_packing_fraction * sector_area(r_lo, r_hi));

@@ -93,8 +93,10 @@ def scale_mode(pm, scale):
     if scale != 1.0:
         for k in ("spin", "seg_steps", "intr_shear", "intr_start"):
             pm[k] = max(int(pm[k] * scale), 100)
-        # A loose packing settled too briefly blows up once sheared at P0 = 100.
-        pm["settle"] = max(int(pm["settle"] * scale), 30000)
+        # Settling is not scaled (60k steps, ~1 s): a loose packing settled
+        # too briefly blows up once sheared at P0 = 100, and after 30k steps
+        # the plate of the vertical cell has not come down onto the bed (no
+        # load: granflow refuses to report mu = tau / 0).
     return pm
 
 

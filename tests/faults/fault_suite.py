@@ -8,7 +8,8 @@ usage: fault_suite.py CASE GRANFLOW MPIEXEC SCENES_DIR STATE_FILE WORK_DIR
 
 CASE: protected_folder, lock, record_kept, checkpoint_kept, failed_write,
 truncated_data, atoms_outside_box, time_step, restart_physics, rank_count,
-continuum_inputs, messages, foreign_files. The DPM cases run the dpm_chute scene from STATE_FILE
+continuum_inputs, messages, foreign_files, overwrite_keeps_previous,
+unusual_inputs. The DPM cases run the dpm_chute scene from STATE_FILE
 (the flowing chute state, ~6000 spheres) for a few hundred steps (~1 s per
 run; rank_count also on 2 ranks); continuum_inputs a 3 s couette run."""
 import fcntl
@@ -99,14 +100,15 @@ if case == "protected_folder":
     check(not os.path.exists(os.path.join(d, ".granflow.lock")), "the refused run left no lock")
     # A restart from the folder's own checkpoint continues it.
     run(chute(d, "Particles/Restart from=" + os.path.join(d, "checkpoint.bin"), steps=600), True)
-    # --overwrite replaces it; the checkpoint of the continued run (step
-    # 600) is later than the new run's: kept aside, not destroyed.
-    later = files(d)["checkpoint.bin"]
+    # --overwrite replaces it; the continued run (its checkpoint at step 600
+    # is later than the new run's) moves to previous_run/, not destroyed.
+    later = files(d)
     rc, err = run(chute(d, "--overwrite"), True)
     check(os.path.exists(os.path.join(d, "run_complete")), "--overwrite runs anew")
-    kept = os.path.join(d, "checkpoint.bin.step600")
-    check(os.path.exists(kept) and open(kept, "rb").read() == later and "kept as " + kept in err,
-          "the replaced run's later checkpoint is kept as checkpoint.bin.step600, with a message")
+    kept = files(os.path.join(d, "previous_run"))
+    check(kept == later and "moved to " + os.path.join(d, "previous_run") in err,
+          "the replaced run (checkpoint at step 600 included) is kept whole in previous_run/, "
+          "with a message")
 
 elif case == "lock":
     run(chute(d), True)
@@ -363,6 +365,90 @@ elif case == "foreign_files":
     refused(rc, err, "Intruders (Size ratio = 0.5", "lies outside [1, 3.2]",
             "Intruders/Force model = northwestern")
     check(not os.path.exists(os.path.join(sb, "mesh_convergence.csv")), "refused before the solve")
+
+elif case == "overwrite_keeps_previous":
+    # --overwrite leaves no file of the old run beside the new results, and
+    # a new run killed half-way leaves the finished one whole.
+    run(chute(d), True)
+    with open(os.path.join(d, "notes_of_the_old_run.txt"), "w") as f:
+        f.write("written beside the first run\n")
+    first = files(d)
+    run(chute(d, "--overwrite", steps=200), True)
+    check("notes_of_the_old_run.txt" not in files(d), "no file of the old run beside the new one")
+    check(files(os.path.join(d, "previous_run")) == first, "the old run whole in previous_run/")
+    second = files(d)
+    # The same again, killed after its first checkpoint: the second run
+    # (finished) is whole in previous_run/, the folder holds no run_complete.
+    p = subprocess.Popen(chute(d, "--overwrite", steps=200000, every=100), env=ENV,
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    t0 = time.time()
+    # (Its first checkpoint: the old one has moved away, the new one is there.)
+    while (os.path.exists(os.path.join(d, "run_complete")) or
+           not os.path.exists(os.path.join(d, "checkpoint.bin"))) and time.time() - t0 < 60:
+        time.sleep(0.02)
+    p.kill()
+    p.communicate()
+    check(files(os.path.join(d, "previous_run")) == second,
+          "after a killed --overwrite the finished run is whole in previous_run/ (run_complete too)")
+    check(not os.path.exists(os.path.join(d, "run_complete")), "the killed run is not complete")
+    # A data file read from the folder itself stays where it is.
+    kept = os.path.join(d, "kept_state.data")
+    shutil.copy(state, kept)
+    run(chute(d, "--overwrite", steps=200, data=kept), True)  # a finished run to replace
+    run(chute(d, "--overwrite", steps=200, data=kept), True)
+    check(os.path.exists(kept), "the data file the run reads from its own folder stays there")
+
+elif case == "unusual_inputs":
+    # Inputs found by a hostile battery: each refused with what to change.
+    sb = [granflow, os.path.join(scenes, "split_bottom.prm"), "--set", "Output/Directory=" + d]
+    rc, err = run([granflow, scenes], False)
+    refused(rc, err, scenes, "is a folder", "parameters.prm")
+    rc, err = run(sb + ["--set", "Geometry/Fill height=5"], False)
+    refused(rc, err, "Fill height", "H/R_s")
+    rc, err = run(sb + ["--set", "Geometry/Radial cells=2000000000"], False)
+    refused(rc, err, "coarse mesh does not fit in memory", "Geometry cell counts")
+    rc, err = run([granflow, os.path.join(scenes, "dpm_split_bottom.prm"), "--set",
+                   "Cell/Fill height=1e6", "--set", "Output/Directory=" + d], False)
+    refused(rc, err, "Cell/Fill height", "GB")
+    rc, err = run(chute(d, "Chute/Length x=40"), False)
+    refused(rc, err, "Chute/Length x", "Particles/Data file", "20")
+    check(not os.path.exists(os.path.join(d, "parameters.prm")), "no parameters.prm written")
+    for name, text, names in (
+            ("twice.json", '{"Scene": "couette", "Rheology": {"Model": "mu_I", "Model": "mu_e"}}',
+             ["Rheology/Model", "twice"]),
+            ("array.json", '{"Scene": "couette", "Rheology": {"Model": ["mu_I"]}}',
+             ["Rheology/Model", "JSON array"])):
+        path = os.path.join(work, name)
+        with open(path, "w") as f:
+            f.write(text)
+        rc, err = run([granflow, path, "--set", "Output/Directory=" + d], False)
+        refused(rc, err, path, *names)
+    # A plate that never carries the load: no mu = NaN with exit 0.
+    rc, err = run([granflow, os.path.join(scenes, "dpm_plate_shear_2d.prm"),
+                   "--set", "Particles/Settling steps=0", "--set", "Particles/Steps=30",
+                   "--set", "Measurements/Start step=0", "--set", "Measurements/Sample interval=1",
+                   "--set", "Output/Directory=" + os.path.join(work, "plate")], False)
+    refused(rc, err, "no load", "Particles/Settling steps")
+    check(not os.path.exists(os.path.join(work, "plate", "run_complete")), "no run_complete")
+    # Two runs naming one checkpoint file outside their folders.
+    shared = os.path.join(work, "shared.bin")
+    p = subprocess.Popen(chute(os.path.join(work, "a"), "Checkpoint/File=" + shared,
+                               steps=200000), env=ENV, stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True)
+    t0 = time.time()
+    while not os.path.exists(shared + ".granflow.lock") and time.time() - t0 < 60:
+        time.sleep(0.02)
+    rc, err = run(chute(os.path.join(work, "b"), "Checkpoint/File=" + shared), False)
+    p.kill()
+    p.communicate()
+    refused(rc, err, "Checkpoint/File", shared, "in use by another granflow run")
+    # A restart that ends at its checkpoint's step keeps the last row of flow.csv.
+    e = os.path.join(work, "zero")
+    run(chute(e, steps=450, every=100000) + ["--set", "Output/Flow sample every=100"], True)
+    flow = files(e)["flow.csv"]
+    run(chute(e, "Particles/Restart from=" + os.path.join(e, "checkpoint.bin"), steps=450,
+              every=100000) + ["--set", "Output/Flow sample every=100"], True)
+    check(files(e)["flow.csv"] == flow, "a zero-step restart leaves flow.csv as it was")
 
 else:
     sys.exit("unknown case " + case)
