@@ -428,6 +428,7 @@ namespace granflow
       s.state_file = (fs::path(dir) / state_file).string();
     // A data file is read once: the intruder check, the spin-up and the run
     // all start from it.
+    const std::string data_file = s.data_file; // cleared once read
     if (!s.data_file.empty())
       {
         try
@@ -471,10 +472,24 @@ namespace granflow
           }
         throw_if_any_rank(refusal, comm);
       }
+    auto own = own_files(dir, {"flow.csv", "settling_flow.csv", "settled.data",
+                               "spin_up_flow.csv", "spun_up.data", "cg_profile.csv",
+                               "intruders.csv", "profile.csv", "intruder_timeseries.csv",
+                               "particles.pvd"});
+    own.emplace_back("the run's input Particles/Data file", data_file);
     if (!s.checkpoint.path.empty())
-      check_output_file_folder("Checkpoint/File", s.checkpoint.path);
+      {
+        refuse_overwriting_own_files("Checkpoint/File", s.checkpoint.path, own);
+        check_output_file_folder("Checkpoint/File", s.checkpoint.path);
+      }
     if (!s.state_file.empty())
-      check_output_file_folder("Output/State file", s.state_file);
+      {
+        own.emplace_back("the run's checkpoint (Checkpoint/File)", s.checkpoint.path);
+        own.emplace_back("the checkpoint it restarts from (Particles/Restart from)",
+                         s.restart_from);
+        refuse_overwriting_own_files("Output/State file", s.state_file, own);
+        check_output_file_folder("Output/State file", s.state_file);
+      }
     // Intruders against the layer they start in: here if that is the data
     // file's or the generated bed's unsettled one, after the spin-up if that
     // makes it (the spin-up writes files first).

@@ -81,6 +81,35 @@ namespace granflow
     check_output_file_outside_folder(entry, path);
   }
 
+  void refuse_overwriting_own_files(
+    const std::string &entry, const std::string &path,
+    const std::vector<std::pair<std::string, std::string>> &others)
+  {
+    namespace fs = std::filesystem;
+    std::error_code ea;
+    const fs::path  file = fs::weakly_canonical(fs::absolute(path), ea);
+    for (const auto &[what, other] : others)
+      {
+        std::error_code eb;
+        if (other.empty() || ea)
+          continue;
+        if (fs::weakly_canonical(fs::absolute(other), eb) == file && !eb)
+          throw std::invalid_argument(entry + " = " + path + " is " + what +
+                                      ", which the run would overwrite: choose another file");
+      }
+  }
+
+  std::vector<std::pair<std::string, std::string>>
+  own_files(const std::string &dir, const std::vector<std::string> &names)
+  {
+    std::vector<std::pair<std::string, std::string>> files = {
+      {"the run's record parameters.prm", dir + "/parameters.prm"},
+      {"the run's marker run_complete", dir + "/run_complete"}};
+    for (const auto &n : names)
+      files.emplace_back("the run's own " + n, dir + "/" + n);
+    return files;
+  }
+
   dem::IntruderSpec parse_intruder_entry(const std::string &spec)
   {
     try

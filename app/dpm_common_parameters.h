@@ -11,6 +11,7 @@
 
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace dealii
@@ -82,6 +83,19 @@ namespace granflow
   /// folder does not exist once the output folder is there: found before
   /// the run, not at its first checkpoint hours later.
   void check_output_file_folder(const std::string &entry, const std::string &path);
+
+  /// Refuses the output file `path` of `entry` where it is one the run
+  /// writes itself or reads: `others` lists (what it is, its path), e.g.
+  /// ("the run's own flow.csv", OUTPUT/flow.csv), ("its input Particles/Data
+  /// file", ...). An end state written over flow.csv or over the data file
+  /// the run started from would lose a result or the run's own input.
+  void refuse_overwriting_own_files(
+    const std::string &entry, const std::string &path,
+    const std::vector<std::pair<std::string, std::string>> &others);
+  /// The (what, path) pairs of the files every run writes into `dir`, and
+  /// of `names` there (the scene's own result files).
+  std::vector<std::pair<std::string, std::string>>
+  own_files(const std::string &dir, const std::vector<std::string> &names);
 
   /// parse_intruder_spec with the entry (Intruders/Intruders) in its errors.
   dem::IntruderSpec parse_intruder_entry(const std::string &spec);

@@ -68,7 +68,7 @@ namespace granflow
     prm.declare_entry("Length y", "5", Double(), "Periodic length in y (3D only) [d_b]");
     prm.declare_entry("Gravity", "1", Double(),
                       "|g|, >= 0 (chute units: 1, the g of the time unit sqrt(d_b/g)) [g]");
-    prm.declare_entry("Gravity angle", "0", Double(),
+    prm.declare_entry("Gravity angle", "0", Double(0., 90.),
                       "Direction of g from -z towards +x: 0 vertical (g_x = 0), 90 horizontal "
                       "along the flow (g_z = 0) [degrees]");
     prm.leave_subsection();
@@ -307,7 +307,13 @@ namespace granflow
         "(the z-slab decomposition needs a box periodic in x and y; the disks' box is one "
         "particle thick and not periodic in y); run it without mpirun or with -np 1");
     if (checkpoint_every > 0)
-      check_output_file_folder("Checkpoint/File", checkpoint_path);
+      {
+        refuse_overwriting_own_files(
+          "Checkpoint/File", checkpoint_path,
+          own_files(dir, {"plate_timeseries.csv", "profile.csv", "summary.csv", "intruders.csv",
+                          "cg_profile.csv", "particles_final.vtu", "particles.pvd"}));
+        check_output_file_folder("Checkpoint/File", checkpoint_path);
+      }
     // A restart continues its checkpoint's physics: refuse entries that
     // would silently not apply, and a checkpoint of another rank count.
     dem::PlateShearRestart restart;

@@ -285,7 +285,13 @@ namespace granflow
 
     fs::create_directories(dir);
     if (checkpoint_every > 0)
-      check_output_file_folder("Checkpoint/File", checkpoint_path);
+      {
+        refuse_overwriting_own_files(
+          "Checkpoint/File", checkpoint_path,
+          own_files(dir, {"intruder_trajectories.csv", "particles_final.vtu", "top_omega.csv",
+                          "omega_profiles.csv", "band_fit.csv", "particles.pvd"}));
+        check_output_file_folder("Checkpoint/File", checkpoint_path);
+      }
     std::unique_ptr<dem::SplitBottomWedge> cell;
     if (!restart_from.empty())
       {

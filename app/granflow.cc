@@ -4,6 +4,7 @@
 #include "continuum/couette_scene.h"
 #include "continuum/chute_scene.h"
 #include "continuum/split_bottom_scene.h"
+#include "dem/memory_guard.h"
 #include "dpm_chute_scene.h"
 #include "intruder_scene.h"
 #include "dpm_plate_shear_scene.h"
@@ -120,8 +121,7 @@ namespace
     MPI_Comm_size(node, &on_node);
     MPI_Comm_size(comm, &n_ranks);
     MPI_Comm_free(&node);
-    const double node_bytes =
-      static_cast<double>(::sysconf(_SC_PHYS_PAGES)) * static_cast<double>(::sysconf(_SC_PAGESIZE));
+    const double node_bytes = granflow::dem::available_memory_bytes();
     const double available = node_bytes * std::max(1, n_ranks / std::max(1, on_node));
     std::ostringstream m; // rank 0 decides: the nodes' memories may differ
     if (node_bytes > 0 && bytes > available)
@@ -184,7 +184,9 @@ int main(int argc, char **argv)
             overwrite = true;
           else if (a == "--print-resolved")
             print_resolved = true;
-          else if (a == "--set" && i + 1 < argc)
+          else if (a == "--set" && i + 1 >= argc)
+            throw InputError("--set needs an argument: --set \"Section/Entry=value\"");
+          else if (a == "--set")
             overrides.push_back(argv[++i]);
           else if (a.rfind("--set=", 0) == 0)
             overrides.push_back(a.substr(6));
@@ -269,7 +271,8 @@ int main(int argc, char **argv)
         dem::set_later_checkpoint_policy(dem::LaterCheckpoint::moved_aside);
       if (root)
         std::cout << "granflow: scene " << scene << " from " << file << ", output in " << dir
-                  << "/ (resolved parameters in " << dir << "/parameters.prm)" << std::endl;
+                  << "/ (resolved parameters go to " << dir
+                  << "/parameters.prm once the inputs are checked)" << std::endl;
       // The DPM scenes call inputs_checked() once their inputs passed their
       // checks; the others have checked what granflow can check here.
       const bool scene_checks = scene == "dpm_chute" || scene == "dpm_plate_shear" ||

@@ -83,6 +83,112 @@ namespace granflow
     }
   } // namespace
 
+  namespace
+  {
+    /// A JSON scene file as a property tree; a syntax error (a file cut
+    /// short, a missing comma) names its line.
+    boost::property_tree::ptree json_tree(const std::string &file)
+    {
+      boost::property_tree::ptree tree;
+      try
+        {
+          boost::property_tree::read_json(file, tree);
+        }
+      catch (const boost::property_tree::json_parser_error &e)
+        {
+          throw InputError(file + ": line " + std::to_string(e.line()) + ": " + e.message() +
+                           " (is the file complete, valid JSON?)");
+        }
+      return tree;
+    }
+
+    /// An entry of a JSON scene file is a value, or an object with a
+    /// "value" (the form --print-parameters --format json writes).
+    bool is_json_entry(const boost::property_tree::ptree &node)
+    {
+      return node.empty() || node.get_child_optional("value").has_value();
+    }
+    std::string json_value(const boost::property_tree::ptree &node)
+    {
+      return node.empty() ? node.data() : node.get<std::string>("value");
+    }
+
+    /// JSON scene files: ParameterHandler keeps the last of two equal keys
+    /// without a word and reads an array as an empty value. The property
+    /// tree keeps both keys and marks array elements by empty keys: both
+    /// are refused, naming the entry.
+    void refuse_json_duplicates_and_arrays(const boost::property_tree::ptree &tree,
+                                           const std::string                 &file)
+    {
+      std::function<void(const boost::property_tree::ptree &, const std::string &)> walk =
+        [&](const boost::property_tree::ptree &node, const std::string &path) {
+          std::map<std::string, int> seen;
+          for (const auto &child : node)
+            {
+              if (child.first.empty())
+                throw InputError(file + ": the value of '" + path +
+                                 "' is a JSON array; give it as one string, as in a .prm file "
+                                 "(for example \"0.07 0.015; 0.08 0.015\")");
+              const std::string name = path.empty() ? child.first : path + "/" + child.first;
+              if (++seen[child.first] == 2)
+                throw InputError(file + ": '" + name +
+                                 "' is given twice; ParameterHandler would keep the last "
+                                 "one without a word: remove one of them");
+              walk(child.second, name);
+            }
+        };
+      walk(tree, "");
+    }
+
+    /// Sets every entry of a JSON scene file, naming the entry that is
+    /// unknown or has a value its pattern refuses. (ParameterHandler's own
+    /// JSON reader names neither, and in deal.II 9.4 it misreads names with
+    /// an underscore, e.g. "Min eps_hat factor", as if they were mangled.)
+    void set_json_entries(dealii::ParameterHandler          &prm,
+                          const boost::property_tree::ptree &tree,
+                          const std::string                 &file)
+    {
+      std::vector<std::string> sections;
+      std::function<void(const boost::property_tree::ptree &)> walk =
+        [&](const boost::property_tree::ptree &node) {
+          for (const auto &child : node)
+            {
+              std::string path;
+              for (const auto &sec : sections)
+                path += sec + "/";
+              path += child.first;
+              if (is_json_entry(child.second))
+                {
+                  std::string value;
+                  try
+                    {
+                      value = json_value(child.second);
+                      prm.set(child.first, value);
+                    }
+                  catch (const std::exception &)
+                    {
+                      for (std::size_t k = 0; k < sections.size(); ++k)
+                        prm.leave_subsection();
+                      throw InputError(file + ": '" + path + "' = '" + value +
+                                       "': no such entry, or a value it does not take (see "
+                                       "granflow --print-parameters SCENE for the entries and "
+                                       "their patterns)");
+                    }
+                }
+              else
+                {
+                  prm.enter_subsection(child.first);
+                  sections.push_back(child.first);
+                  walk(child.second);
+                  sections.pop_back();
+                  prm.leave_subsection();
+                }
+            }
+        };
+      walk(tree);
+    }
+  } // namespace
+
   const std::vector<std::string> &known_scenes()
   {
     static const std::vector<std::string> scenes = {"couette", "split_bottom", "chute", "dpm_chute", "dpm_plate_shear", "dpm_split_bottom",
@@ -103,6 +209,19 @@ namespace granflow
     if (!in)
       throw InputError("cannot open scene file '" + file + "'");
     const bool json = file.size() > 5 && file.substr(file.size() - 5) == ".json";
+    if (json)
+      {
+        const boost::property_tree::ptree tree = json_tree(file);
+        if (const auto scene = tree.get_child_optional("Scene"); scene && is_json_entry(*scene))
+          return json_value(*scene);
+        throw InputError("scene file '" + file + "' has no top-level \"Scene\": \"...\" (one of: " +
+                         [] {
+                           std::string s;
+                           for (const auto &n : known_scenes())
+                             s += (s.empty() ? "" : ", ") + n;
+                           return s;
+                         }() + ")");
+      }
     const std::regex pattern = json ? std::regex(R"re("Scene"\s*:\s*"([^"]*)")re") :
                                       std::regex(R"(^\s*set\s+Scene\s*=\s*([^#\s]+))");
     std::string line;
@@ -160,44 +279,6 @@ namespace granflow
       declare_dpm_split_bottom_parameters(prm);
   }
 
-  namespace
-  {
-    /// JSON scene files: ParameterHandler keeps the last of two equal keys
-    /// without a word and reads an array as an empty value. The text is read
-    /// as a property tree (which keeps both keys and marks array elements by
-    /// empty keys) and both are refused, naming the entry.
-    void refuse_json_duplicates_and_arrays(const std::string &file)
-    {
-      boost::property_tree::ptree tree;
-      try
-        {
-          boost::property_tree::read_json(file, tree);
-        }
-      catch (const boost::property_tree::json_parser_error &e)
-        {
-          throw InputError(file + ": line " + std::to_string(e.line()) + ": " + e.message());
-        }
-      std::function<void(const boost::property_tree::ptree &, const std::string &)> walk =
-        [&](const boost::property_tree::ptree &node, const std::string &path) {
-          std::map<std::string, int> seen;
-          for (const auto &child : node)
-            {
-              if (child.first.empty())
-                throw InputError(file + ": the value of '" + path +
-                                 "' is a JSON array; give it as one string, as in a .prm file "
-                                 "(for example \"0.07 0.015; 0.08 0.015\")");
-              const std::string name = path.empty() ? child.first : path + "/" + child.first;
-              if (++seen[child.first] == 2)
-                throw InputError(file + ": '" + name +
-                                 "' is given twice; ParameterHandler would keep the last "
-                                 "one without a word: remove one of them");
-              walk(child.second, name);
-            }
-        };
-      walk(tree, "");
-    }
-  } // namespace
-
   void read_scene(dealii::ParameterHandler &prm, const std::string &file,
                   const std::vector<std::string> &overrides)
   {
@@ -206,17 +287,23 @@ namespace granflow
         const bool json = file.size() > 5 && file.substr(file.size() - 5) == ".json";
         if (json)
           {
-            refuse_json_duplicates_and_arrays(file);
-            std::ifstream in(file);
-            prm.parse_input_from_json(in, false);
+            const boost::property_tree::ptree tree = json_tree(file);
+            refuse_json_duplicates_and_arrays(tree, file);
+            set_json_entries(prm, tree, file);
           }
         else if (std::ifstream in(file); in && file.size() > 4 &&
                                           file.substr(file.size() - 4) == ".prm")
           {
             // Old entry names are still read (app/parameter_aliases.h).
-            const std::string raw(std::istreambuf_iterator<char>(in), {});
+            std::string raw(std::istreambuf_iterator<char>(in), {});
+            // A byte-order mark (some Windows editors write one) is no text.
+            if (raw.rfind("\xEF\xBB\xBF", 0) == 0)
+              raw.erase(0, 3);
             refuse_repeated_entries(raw, file);
-            std::istringstream text(rename_old_entries_in_prm(prm, raw, file, std::cerr));
+            const std::string renamed = rename_old_entries_in_prm(prm, raw, file, std::cerr);
+            // An old name beside its new one is the same entry set twice.
+            refuse_repeated_entries(renamed, file);
+            std::istringstream text(renamed);
             prm.parse_input(text, file, "", false);
             prm.assert_that_entries_have_been_set();
           }

@@ -23,6 +23,7 @@
 #include <fstream>
 #include <iomanip>
 #include <iostream>
+#include <sstream>
 #include <optional>
 
 namespace granflow
@@ -172,6 +173,9 @@ namespace granflow
       s.geometry.inner_radius  = prm.get_double("Inner radius");
       s.geometry.outer_radius  = prm.get_double("Outer radius");
       s.height                 = prm.get_double("Height");
+      if (!(s.height > 0.))
+        throw std::invalid_argument("Geometry: Height must be positive (the axisymmetric slab's "
+                                    "height; any positive value gives the same solution)");
       s.radial_cells           = prm.get_integer("Radial cells");
       if (s.radial_cells == 0)
         s.radial_cells = s.formulation == Formulation::axisymmetric ? 64 : 8;
@@ -228,7 +232,7 @@ namespace granflow
                       "solution depends on), 8 for the planar annulus");
     prm.declare_entry("Axial cells", "1", Integer(1), "Coarse cells over the height (axisymmetric)");
     prm.declare_entry("Azimuthal cells", "16", Integer(3), "Coarse cells around (planar)");
-    prm.declare_entry("Radial grading", "0", Double(0.),
+    prm.declare_entry("Radial grading", "0", Double(0., 10.),
                       "Skewness of the concentric shells towards the inner wall (planar only; "
                       "0 = uniform) [-]");
     prm.leave_subsection();
@@ -418,6 +422,19 @@ namespace granflow
                     << " % of the domain (field well_posed = 0 in the VTU); results there "
                        "may depend on the mesh."
                     << std::endl;
+      }
+    // The scene is a verification: a solution far from its own
+    // (same-eps) reference is a wrong answer, not a result.
+    if (!(l2_rel <= 0.1))
+      {
+        std::ostringstream m;
+        m << "Couette: the solution differs from its semi-analytic reference (same eps) by "
+          << l2_rel << " in relative L2 of u_theta (more than 10 %). The files in " << dir
+          << " are written for inspection, but this is no verified result: check "
+             "Driving/Inner angular velocity and Pressure/Value (at the extremes the whole "
+             "gap creeps or the reference's integral is not resolved) or refine the mesh "
+             "(Solver/Global refinements, Solver/Adaptive cycles)";
+        throw std::runtime_error(m.str());
       }
   }
 } // namespace granflow

@@ -38,6 +38,16 @@ namespace granflow
     s.profile_heights.clear();
     for (const auto &v : Utilities::split_string_list(prm.get("Profile heights")))
       s.profile_heights.push_back(Utilities::string_to_double(v));
+    // The last height is the surface: the Surface line, the mesh
+    // convergence of the band and the intruder stage's band read it.
+    bool increasing = !s.profile_heights.empty() && s.profile_heights.front() > 0.;
+    for (std::size_t k = 1; k < s.profile_heights.size(); ++k)
+      increasing = increasing && s.profile_heights[k] > s.profile_heights[k - 1];
+    if (!increasing || s.profile_heights.back() != 1.)
+      throw std::invalid_argument(
+        "Output/Profile heights = '" + prm.get("Profile heights") +
+        "': give increasing heights z/H in (0, 1] that end with 1, the surface (for example "
+        "0.25, 0.5, 0.75, 1)");
     s.profile_points = prm.get_integer("Profile points");
     prm.leave_subsection();
     prm.enter_subsection("Adaptivity");
@@ -48,6 +58,14 @@ namespace granflow
       throw std::invalid_argument("Geometry: need 0 < Inner radius < Split radius < Outer radius");
     if (!(s.height > 0.))
       throw std::invalid_argument("Geometry: Fill height must be positive");
+    prm.enter_subsection("Material");
+    const double d = prm.get_double("Particle diameter");
+    prm.leave_subsection();
+    if (d > 0. && s.height < 2. * d)
+      throw std::invalid_argument(
+        "Geometry: Fill height = " + std::to_string(s.height) + " m is less than two grain "
+        "diameters (Material/Particle diameter = " + std::to_string(d) +
+        " m): a continuum needs a layer many grains deep; raise the Fill height");
     // The cell is studied up to H/R_s ~ 1 (Table 6.1's deepest fill is
     // 0.94 R_s; above ~0.7 the band closes below the surface, the dome
     // regime). Far beyond, the coarse mesh's cells turn into needles and

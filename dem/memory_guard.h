@@ -3,7 +3,10 @@
 // run until the machine swaps or the kernel kills it).
 #pragma once
 
+#include <sys/resource.h>
 #include <unistd.h>
+
+#include <algorithm>
 
 #include <cstddef>
 #include <sstream>
@@ -21,11 +24,22 @@ namespace granflow::dem
   /// Throws std::invalid_argument naming `what_sets_it` (the entries that
   /// give the count) when `n` particles need more than the physical memory
   /// of this node times `n_nodes`.
+  /// The memory this process may use: the node's physical memory, or the
+  /// address-space limit (ulimit -v) where that is lower.
+  inline double available_memory_bytes()
+  {
+    double bytes = static_cast<double>(::sysconf(_SC_PHYS_PAGES)) *
+                   static_cast<double>(::sysconf(_SC_PAGESIZE));
+    struct rlimit limit;
+    if (::getrlimit(RLIMIT_AS, &limit) == 0 && limit.rlim_cur != RLIM_INFINITY)
+      bytes = std::min(bytes, static_cast<double>(limit.rlim_cur));
+    return bytes;
+  }
+
   inline void check_particles_fit_in_memory(double n, const std::string &what_sets_it,
                                             int n_nodes = 1)
   {
-    const double node_bytes = static_cast<double>(::sysconf(_SC_PHYS_PAGES)) *
-                              static_cast<double>(::sysconf(_SC_PAGESIZE));
+    const double node_bytes = available_memory_bytes();
     const double need = n * bytes_per_particle_at_least;
     if (node_bytes > 0. && need > node_bytes * n_nodes)
       {

@@ -9,7 +9,7 @@ find_package(Python3 COMPONENTS Interpreter REQUIRED)
 find_program(GRANFLOW_FAULTS_MPIEXEC NAMES mpiexec mpirun REQUIRED)
 foreach(_case protected_folder lock record_kept checkpoint_kept failed_write truncated_data
         atoms_outside_box time_step restart_physics rank_count continuum_inputs messages
-        foreign_files overwrite_keeps_previous unusual_inputs)
+        foreign_files overwrite_keeps_previous unusual_inputs battery_two)
   add_test(NAME faults.${_case}
     COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/fault_suite.py ${_case}
       $<TARGET_FILE:granflow> ${GRANFLOW_FAULTS_MPIEXEC} ${PROJECT_SOURCE_DIR}/scenes

@@ -9,7 +9,7 @@ usage: fault_suite.py CASE GRANFLOW MPIEXEC SCENES_DIR STATE_FILE WORK_DIR
 CASE: protected_folder, lock, record_kept, checkpoint_kept, failed_write,
 truncated_data, atoms_outside_box, time_step, restart_physics, rank_count,
 continuum_inputs, messages, foreign_files, overwrite_keeps_previous,
-unusual_inputs. The DPM cases run the dpm_chute scene from STATE_FILE
+unusual_inputs, battery_two. The DPM cases run the dpm_chute scene from STATE_FILE
 (the flowing chute state, ~6000 spheres) for a few hundred steps (~1 s per
 run; rank_count also on 2 ranks); continuum_inputs a 3 s couette run."""
 import fcntl
@@ -449,6 +449,71 @@ elif case == "unusual_inputs":
     run(chute(e, "Particles/Restart from=" + os.path.join(e, "checkpoint.bin"), steps=450,
               every=100000) + ["--set", "Output/Flow sample every=100"], True)
     check(files(e)["flow.csv"] == flow, "a zero-step restart leaves flow.csv as it was")
+
+elif case == "battery_two":
+    # The second hostile battery's findings: each refused, naming what to change.
+    sb = [granflow, os.path.join(scenes, "split_bottom.prm"), "--set", "Output/Directory=" + d]
+    for value, names in (("", ["Output/Profile heights", "end with 1"]),       # was a segfault
+                         ("0.5, 0.5", ["Output/Profile heights", "increasing"]),  # a false Surface line
+                         ("0", ["Output/Profile heights"])):
+        rc, err = run(sb + ["--set", "Output/Profile heights=" + value], False)
+        refused(rc, err, *names)
+    rc, err = run(sb + ["--set", "Geometry/Fill height=0.001"], False)    # ran 15x slower
+    refused(rc, err, "Fill height", "two grain diameters", "Material/Particle diameter")
+    couette = [granflow, os.path.join(scenes, "couette.prm"), "--set", "Output/Directory=" + d]
+    rc, err = run(couette + ["--set", "Geometry/Height=0"], False)
+    refused(rc, err, "Height must be positive")
+    rc, err = run(couette + ["--set", "Geometry/Radial grading=1e6"], False)
+    refused(rc, err, "Radial grading")
+    # Exit 0 with a 131 % error against its own reference: now an error.
+    rc, err = run(couette + ["--set", "Driving/Inner angular velocity=1e-9"], False)
+    refused(rc, err, "semi-analytic reference", "Driving/Inner angular velocity")
+    check(not os.path.exists(os.path.join(d, "run_complete")), "no run_complete")
+    rc, err = run([granflow, os.path.join(scenes, "dpm_plate_shear.prm"),
+                   "--set", "Cell/Gravity angle=180", "--set", "Output/Directory=" + d], False)
+    refused(rc, err, "Cell/Gravity angle")
+    # Output files over the run's own files or its input (lost results before).
+    for sets, names in ((["Output/State file=flow.csv"], ["Output/State file", "flow.csv"]),
+                        (["Checkpoint/File=parameters.prm"], ["Checkpoint/File", "parameters.prm"])):
+        rc, err = run(chute(d, *sets), False)
+        refused(rc, err, *names, "choose another file")
+    e = os.path.join(work, "own_input")
+    os.makedirs(e)
+    start = os.path.join(e, "start.data")
+    shutil.copy(state, start)
+    rc, err = run(chute(e, "Output/State file=start.data", data=start), False)
+    refused(rc, err, "Output/State file", "Particles/Data file")
+    check(open(start, "rb").read() == open(state, "rb").read(), "the input data file untouched")
+    # Scene files: an old entry name beside its new one, a byte-order mark,
+    # JSON from --print-parameters, JSON cut short, a misspelled section,
+    # a null value, --set without its argument.
+    with open(os.path.join(scenes, "chute.prm")) as f:
+        text = f.read()
+    both = os.path.join(work, "both_names.prm")
+    with open(both, "w") as f:
+        f.write(text.replace("set Solids fraction", "set Solid fraction = 0.6\n  set Solids fraction", 1))
+    rc, err = run([granflow, both, "--set", "Output/Directory=" + d], False)
+    refused(rc, err, both, "Solids fraction", "set a second time")
+    bom = os.path.join(work, "bom.prm")
+    with open(bom, "w", encoding="utf-8-sig") as f:
+        f.write(open(os.path.join(scenes, "couette.prm")).read())
+    run([granflow, bom, "--set", "Output/Directory=" + os.path.join(work, "bom")], True)
+    full = os.path.join(work, "full.json")
+    with open(full, "w") as f:
+        f.write(subprocess.run([granflow, "--print-parameters", "couette", "--format", "json"],
+                               capture_output=True, text=True, check=True).stdout)
+    run([granflow, full, "--set", "Output/Directory=" + os.path.join(work, "json")], True)
+    for name, text, names in (
+            ("cut.json", open(full).read()[:300], ["line", "valid JSON"]),
+            ("section.json", '{"Scene": "couette", "Geomtry": {"Height": "0.01"}}', ["Geomtry/Height"]),
+            ("null.json", '{"Scene": "couette", "Geometry": {"Height": null}}', ["Geometry/Height", "null"])):
+        path = os.path.join(work, name)
+        with open(path, "w") as f:
+            f.write(text)
+        rc, err = run([granflow, path, "--set", "Output/Directory=" + d], False)
+        refused(rc, err, path, *names)
+    rc, err = run([granflow, os.path.join(scenes, "chute.prm"), "--set"], False)
+    refused(rc, err, "--set needs an argument")
 
 else:
     sys.exit("unknown case " + case)
