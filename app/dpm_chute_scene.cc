@@ -297,9 +297,33 @@ namespace granflow
         for (const auto &a : s.initial_state->atoms)
           if (a.type == 1)
             top = std::max(top, a.position.z);
+      // The base: the highest base particle (type 2) of the initial state.
+      double base = -std::numeric_limits<double>::infinity();
+      if (s.initial_state)
+        for (const auto &a : s.initial_state->atoms)
+          if (a.type == 2)
+            base = std::max(base, a.position.z + 0.5 * a.diameter);
+      const double box_x = s.initial_state ? s.initial_state->hi.x - s.initial_state->lo.x : 0.,
+                   box_y = s.initial_state ? s.initial_state->hi.y - s.initial_state->lo.y : 0.;
       for (std::size_t k = 0; k < s.intruders.size(); ++k)
         {
           const double z = s.intruders[k].position.z, r = 0.5 * s.intruders[k].size_ratio;
+          const std::string which = "Intruders/Intruders: intruder " + std::to_string(k + 1) +
+                                    " (S = " + std::to_string(s.intruders[k].size_ratio) + ")";
+          if (z - r < base)
+            throw std::invalid_argument(which + " at z = " + std::to_string(z) +
+                                        " reaches into the rough base, whose top is at z = " +
+                                        std::to_string(base) + "; place it higher (z - S/2 above "
+                                        "the base)");
+          // The neighbour search meets one periodic image only: each length
+          // at least twice the largest contact range, 2 (2 r + skin).
+          const double span = 2. * (2. * r + s.chute.skin);
+          if (box_x > 0. && (box_x < span || box_y < span))
+            throw std::invalid_argument(
+              which + " is too large for the periodic box (" + std::to_string(box_x) + " x " +
+              std::to_string(box_y) + ", Chute/Length x and Length y or the Data file's box): "
+              "each periodic length must be at least 2 (S + Particles/Skin) = " +
+              std::to_string(span) + "; use a smaller S or a larger box");
           if (z + r > top)
             throw std::invalid_argument(
               "Intruders/Intruders: intruder " + std::to_string(k + 1) + " (z = " +

@@ -395,7 +395,10 @@ namespace granflow
           cell_ptr->distribute(make_exchange);
         if (root)
           {
-            ts.open(dir + "/plate_timeseries.csv", std::ios::app);
+            // The interrupted run may have written rows past its last
+            // checkpoint: those are dropped (the restart writes them again).
+            if (!dem::continue_csv(dir + "/plate_timeseries.csv", run->steps_done() + 1, ts))
+              ts.open(dir + "/plate_timeseries.csv");
             check_opened(ts, dir + "/plate_timeseries.csv");
           }
         run->attach(root ? &ts : nullptr, progress, observe);

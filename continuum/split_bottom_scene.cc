@@ -223,7 +223,8 @@ namespace granflow
     // Before the solve, so that a bad Intruders section stops the run early.
     const coupling::IntruderStageSettings intruders =
       coupling::parse_intruder_parameters(prm, annulus,
-                                          split_bottom_reference_shear_rate(setup, material));
+                                          split_bottom_reference_shear_rate(setup, material),
+                                          material.grain.diameter);
 
     const SplitBottomScene scene(setup, material, start_viscosity(setup, material, *rheology));
     FlowSolver<2>          solver(scene, *rheology, settings, comm);

@@ -160,7 +160,8 @@ namespace granflow::coupling
   }
 
   IntruderStageSettings parse_intruder_parameters(dealii::ParameterHandler &prm,
-                                                  const AnnulusGeometry &g, double omega)
+                                                  const AnnulusGeometry &g, double omega,
+                                                  double grain_diameter)
   {
     IntruderStageSettings s;
     prm.enter_subsection("Intruders");
@@ -245,6 +246,21 @@ namespace granflow::coupling
           m << "Intruders/Release points: (" << r << ", " << z << ") is outside the cell ("
             << g.inner_radius << " < r < " << g.outer_radius << ", " << g.z_bottom << " < z < "
             << g.z_top << ")";
+          throw std::invalid_argument(m.str());
+        }
+    // The intruder's sphere (diameter S d) must start clear of the bottom and
+    // the surface: checked here, before the flow is solved, as the
+    // integrator would check it after.
+    const double r_p = 0.5 * s.intruder.S * grain_diameter;
+    for (const auto &[r, z] : s.release_rz)
+      if (grain_diameter > 0. && !(z - r_p > g.z_bottom && z + r_p < g.z_top))
+        {
+          std::ostringstream m;
+          m << "Intruders/Release points: the intruder released at (" << r << ", " << z
+            << ") has radius S d / 2 = " << r_p << " m (Intruders/Size ratio = "
+            << s.intruder.S << ", Material/Particle diameter = " << grain_diameter
+            << " m) and must start with " << g.z_bottom + r_p << " < z < " << g.z_top - r_p
+            << ", clear of the bottom and the surface";
           throw std::invalid_argument(m.str());
         }
     return s;

@@ -38,10 +38,13 @@ namespace granflow::coupling
   /// Reads it; tolerances are made dimensional with the cell: abs_tol_x =
   /// tol H, abs_tol_v = tol Omega R_o, rel_tol = tol; gdot_min = (Minimum
   /// shear rate) Omega. Throws std::invalid_argument for release points
-  /// outside the annulus or a malformed list.
+  /// outside the annulus or a malformed list, and (grain_diameter > 0) for
+  /// an intruder of diameter S grain_diameter that would start touching the
+  /// bottom or the surface.
   IntruderStageSettings parse_intruder_parameters(dealii::ParameterHandler &prm,
                                                   const AnnulusGeometry    &geometry,
-                                                  double                    omega);
+                                                  double                    omega,
+                                                  double                    grain_diameter = 0.);
 
   /// "r z; r z; ..." -> pairs. Throws std::invalid_argument.
   std::vector<std::pair<double, double>> parse_release_points(const std::string &text);

@@ -7,6 +7,7 @@
 #define GRANFLOW_DEM_BINARY_IO_H
 
 #include <cstdint>
+#include <cctype>
 #include <cstring>
 #include <istream>
 #include <ostream>
@@ -128,7 +129,15 @@ public:
     char got[8];
     bytes(got, 8);
     if (std::memcmp(got, name, 8) != 0)
-      fail(std::string("expected section '") + name + "'");
+      {
+        std::string found(got, got + 8);
+        for (char &c : found)
+          if (!std::isprint(static_cast<unsigned char>(c)))
+            c = '?';
+        fail(std::string("expected section '") + name + "', found '" + found +
+             "': a checkpoint of another scene or another version of granflow (restart a "
+             "scene from its own checkpoint only)");
+      }
   }
   void checksum()
   {

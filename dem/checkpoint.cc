@@ -1,5 +1,6 @@
 #include "dem/checkpoint.h"
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
@@ -275,4 +276,40 @@ void write_file_atomically(const std::string &path, const std::string &text)
 {
   replace_atomically(path, [&](std::ostream &out) { out << text; });
 }
+
+// Rows are in step order, and a line cut short by the interruption has
+// fewer fields: reading stops there.
+bool continue_csv(const std::string &path, std::uint64_t upto, std::ofstream &out)
+{
+  std::ifstream in(path);
+  std::string   header, line, kept;
+  if (!in || !std::getline(in, header))
+    return false;
+  const auto fields = std::count(header.begin(), header.end(), ',');
+  kept              = header + '\n';
+  while (std::getline(in, line))
+    {
+      if (std::count(line.begin(), line.end(), ',') != fields || line.back() == ',')
+        break;
+      std::uint64_t step = 0;
+      try
+        {
+          step = std::stoull(line.substr(0, line.find(',')));
+        }
+      catch (const std::exception &)
+        {
+          break;
+        }
+      if (step >= upto)
+        break;
+      kept += line + '\n';
+    }
+  in.close();
+  write_file_atomically(path, kept);
+  out.open(path, std::ios::app);
+  if (!out)
+    throw std::runtime_error("granflow::dem: cannot continue " + path);
+  return true;
+}
+
 } // namespace granflow::dem

@@ -15,6 +15,7 @@
 #include "dem/dem_system.h"
 
 #include <functional>
+#include <fstream>
 #include <string>
 
 namespace granflow::dem
@@ -72,6 +73,13 @@ void set_later_checkpoint_policy(LaterCheckpoint policy);
 /// Writes `text` to `path` atomically (tmp + fsync + rename), for result
 /// files rewritten during a run.
 void write_file_atomically(const std::string &path, const std::string &text);
+
+/// A restart continues a CSV output of the interrupted run: keeps the
+/// header and the rows before step `upto` (the first column; a line cut
+/// short by the interruption ends the kept rows), rewrites the file with
+/// them and opens `out` on it for appending. False if there is no such
+/// file: then the caller writes it anew.
+bool continue_csv(const std::string &path, std::uint64_t upto, std::ofstream &out);
 } // namespace granflow::dem
 
 #endif

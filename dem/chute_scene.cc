@@ -15,44 +15,6 @@ namespace granflow::dem
 {
 namespace
 {
-// A restart continues a CSV output of the interrupted run: it keeps the
-// header and the rows before step `upto` (the first column; rows are in
-// step order, and a line cut short by the interruption has fewer fields, so
-// reading stops there), rewrites the file with them and opens it for
-// appending. False if there is no such file: then it is written anew.
-bool continue_csv(const std::string &path, std::uint64_t upto, std::ofstream &out)
-{
-  std::ifstream in(path);
-  std::string   header, line, kept;
-  if (!in || !std::getline(in, header))
-    return false;
-  const auto fields = std::count(header.begin(), header.end(), ',');
-  kept              = header + '\n';
-  while (std::getline(in, line))
-    {
-      if (std::count(line.begin(), line.end(), ',') != fields || line.back() == ',')
-        break;
-      std::uint64_t step = 0;
-      try
-        {
-          step = std::stoull(line.substr(0, line.find(',')));
-        }
-      catch (const std::exception &)
-        {
-          break;
-        }
-      if (step >= upto)
-        break;
-      kept += line + '\n';
-    }
-  in.close();
-  write_file_atomically(path, kept);
-  out.open(path, std::ios::app);
-  if (!out)
-    throw std::runtime_error("granflow::dem: cannot continue " + path);
-  return true;
-}
-
 void write_results(const ChuteSceneSettings &s, const IntruderMonitor &monitor)
 {
   if (!s.measurements_csv.empty())

@@ -25,7 +25,8 @@ std::string blow_up_message(std::uint64_t step, std::int64_t id, const std::stri
     s << ". The time step dt = " << time_step
       << " is likely too large for the contacts: lower Particles/Time step (at most t_c/50, "
          "0 selects it) or lengthen Contact/Contact duration, and check that no particles "
-         "start overlapping";
+         "start overlapping and that no driving (a plate or wall Velocity, an Angular "
+         "velocity) moves a particle by more than a small part of its size per step";
   return s.str();
 }
 } // namespace

@@ -514,6 +514,41 @@ elif case == "battery_two":
         refused(rc, err, path, *names)
     rc, err = run([granflow, os.path.join(scenes, "chute.prm"), "--set"], False)
     refused(rc, err, "--set needs an argument")
+    # Intruders the DPM chute cannot hold, and a split-bottom release point
+    # whose sphere touches the bottom: refused before any run.
+    rc, err = run(chute(d, "Intruders/Intruders=S=2,mode=tethered,k=20,z=-5"), False)
+    refused(rc, err, "Intruders/Intruders", "rough base")
+    rc, err = run(chute(d, "Intruders/Intruders=S=10,mode=tethered,k=20,z=15"), False)
+    refused(rc, err, "Intruders/Intruders", "periodic box", "Chute/Length x")
+    t0 = time.time()
+    rc, err = run(sb + ["--set", "Intruders/Release points=0.07 0.001"], False)
+    refused(rc, err, "Intruders/Release points", "Intruders/Size ratio")
+    check(time.time() - t0 < 5., "refused before the flow solve")
+    # A plate run killed after a checkpoint and restarted: the same
+    # plate_timeseries.csv as a straight run (rows past the checkpoint were
+    # appended twice before).
+    plate = [granflow, os.path.join(scenes, "dpm_plate_shear_2d.prm"), "--set", "Particles/Steps=60000",
+             "--set", "Measurements/Start step=20000", "--set", "Checkpoint/Every=20000",
+             "--set", "Output/Snapshot every=0"]
+    straight, killed = os.path.join(work, "plate_straight"), os.path.join(work, "plate_killed")
+    run(plate + ["--set", "Output/Directory=" + straight], True)
+    p = subprocess.Popen(plate + ["--set", "Output/Directory=" + killed], env=ENV,
+                         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    t0 = time.time()
+    while not os.path.exists(os.path.join(killed, "checkpoint.bin")) and time.time() - t0 < 60:
+        time.sleep(0.01)
+    time.sleep(0.3)
+    p.kill()
+    p.wait()
+    run(plate + ["--set", "Output/Directory=" + killed,
+                 "--set", "Particles/Restart from=" + os.path.join(killed, "checkpoint.bin")], True)
+    for name in ("plate_timeseries.csv", "summary.csv"):
+        check(files(killed).get(name) == files(straight).get(name),
+              f"{name} after kill and restart equals the straight run's")
+    # Another scene's checkpoint: the message says so.
+    rc, err = run(chute(d, "Particles/Restart from=" + os.path.join(straight, "checkpoint.bin")),
+                  False)
+    refused(rc, err, "Particles/Restart from", "another scene")
 
 else:
     sys.exit("unknown case " + case)
