@@ -582,5 +582,17 @@ namespace granflow
                       " (cg_profile.csv: " + std::to_string(r.n_profile_snapshots) +
                         " CG snapshots)")
                 << std::endl;
+    // An intruder's lag needs the undisturbed bulk velocity at its height:
+    // with every bulk particle of its bin within the exclusion distance of
+    // some intruder it is undefined, and intruders.csv would hold NaN.
+    if (root)
+      for (std::size_t k = 0; k < r.results.size(); ++k)
+        if (r.results[k].n_samples > 0 && !std::isfinite(r.results[k].lag.mean))
+          throw std::runtime_error(
+            "Intruders: intruder " + std::to_string(k + 1) +
+            " has no undisturbed bulk velocity at its height (lag_x = NaN in " + dir +
+            "/intruders.csv): every bulk particle there lies within Measurements/Exclusion "
+            "distance of an intruder. Use fewer or more widely spaced intruders, or a smaller "
+            "Exclusion distance; the files are written for inspection");
   }
 } // namespace granflow

@@ -11,6 +11,7 @@
 #include "dpm_split_bottom_scene.h"
 
 #include <deal.II/base/exceptions.h>
+#include <deal.II/base/mpi.h>
 #include <deal.II/base/parameter_handler.h>
 
 #include <boost/property_tree/json_parser.hpp>
@@ -208,47 +209,36 @@ namespace granflow
     std::ifstream in(file);
     if (!in)
       throw InputError("cannot open scene file '" + file + "'");
-    const bool json = file.size() > 5 && file.substr(file.size() - 5) == ".json";
-    if (json)
+    const auto scene_list = [] {
+      std::string s;
+      for (const auto &n : known_scenes())
+        s += (s.empty() ? "" : ", ") + n;
+      return s;
+    };
+    if (file.size() > 5 && file.substr(file.size() - 5) == ".json")
       {
         const boost::property_tree::ptree tree = json_tree(file);
         if (const auto scene = tree.get_child_optional("Scene"); scene && is_json_entry(*scene))
           return json_value(*scene);
         throw InputError("scene file '" + file + "' has no top-level \"Scene\": \"...\" (one of: " +
-                         [] {
-                           std::string s;
-                           for (const auto &n : known_scenes())
-                             s += (s.empty() ? "" : ", ") + n;
-                           return s;
-                         }() + ")");
+                         scene_list() + ")");
       }
-    const std::regex pattern = json ? std::regex(R"re("Scene"\s*:\s*"([^"]*)")re") :
-                                      std::regex(R"(^\s*set\s+Scene\s*=\s*([^#\s]+))");
-    std::string line;
-    int         depth = 0;
+    const std::regex pattern(R"(^\s*set\s+Scene\s*=\s*([^#\s]+))");
+    std::string      line;
+    int              depth = 0;
     while (std::getline(in, line))
       {
-        std::smatch m;
-        if (!json)
-          {
-            const std::string t = trim(line);
-            if (t.rfind("subsection", 0) == 0)
-              ++depth;
-            else if (t == "end" || t.rfind("end ", 0) == 0 || t.rfind("end#", 0) == 0)
-              --depth;
-            else if (depth == 0 && std::regex_search(line, m, pattern))
-              return m[1];
-          }
-        else if (std::regex_search(line, m, pattern))
+        std::smatch       m;
+        const std::string t = trim(line);
+        if (t.rfind("subsection", 0) == 0)
+          ++depth;
+        else if (t == "end" || t.rfind("end ", 0) == 0 || t.rfind("end#", 0) == 0)
+          --depth;
+        else if (depth == 0 && std::regex_search(line, m, pattern))
           return m[1];
       }
     throw InputError("scene file '" + file + "' has no top-level 'set Scene = ...' (one of: " +
-                     [] {
-                       std::string s;
-                       for (const auto &n : known_scenes())
-                         s += (s.empty() ? "" : ", ") + n;
-                       return s;
-                     }() + ")");
+                     scene_list() + ")");
   }
 
   void declare_scene(dealii::ParameterHandler &prm, const std::string &scene)
@@ -315,6 +305,7 @@ namespace granflow
         throw InputError(file + ": " + info_of(e));
       }
 
+    std::map<std::string, std::string> set_before;
     for (const auto &given : overrides)
       {
         const std::string o  = rename_old_entry_in_override(prm, given, std::cerr);
@@ -322,6 +313,16 @@ namespace granflow
         if (eq == std::string::npos)
           throw InputError("--set '" + o + "': expected Section/Entry=value");
         std::string path = trim(o.substr(0, eq));
+        // Scripts add to a command line on purpose (the last --set wins,
+        // as a later option does), but never without a word.
+        if (const auto it = set_before.find(path); it != set_before.end() &&
+                                                   it->second != trim(o.substr(eq + 1)) &&
+                                                   dealii::Utilities::MPI::this_mpi_process(
+                                                     MPI_COMM_WORLD) == 0)
+          std::cerr << "granflow: --set " << path << " is given twice ('" << it->second
+                    << "', then '" << trim(o.substr(eq + 1)) << "'): the last is used"
+                    << std::endl;
+        set_before[path] = trim(o.substr(eq + 1));
         const std::string value = trim(o.substr(eq + 1));
         std::vector<std::string> parts;
         for (std::size_t b = 0, e; b <= path.size(); b = e + 1)

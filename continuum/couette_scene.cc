@@ -182,6 +182,11 @@ namespace granflow
       s.axial_cells            = prm.get_integer("Axial cells");
       s.circumferential_cells  = prm.get_integer("Azimuthal cells");
       s.skewness               = prm.get_double("Radial grading");
+      if (s.skewness != 0. && s.formulation == Formulation::axisymmetric)
+        throw std::invalid_argument("Geometry/Radial grading = " + std::to_string(s.skewness) +
+                                    " applies to the planar annulus only (Formulation = "
+                                    "planar); the axisymmetric strip's cells are uniform: "
+                                    "leave it at 0, or refine with Solver/Adaptive cycles");
       prm.leave_subsection();
       prm.enter_subsection("Driving");
       s.geometry.omega_inner = prm.get_double("Inner angular velocity");

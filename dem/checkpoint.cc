@@ -59,9 +59,12 @@ void replace_atomically(const std::string &path, const std::function<void(std::o
     out.flush();
     out.close(); // a full disk may fail only here
     if (!out)
-      throw CheckpointError("granflow::dem: writing " + tmp + " failed" +
-                            (errno ? std::string(": ") + std::strerror(errno) : std::string()) +
-                            " (is the disk full?); " + path + " is left as it was");
+      {
+        const std::string why = errno ? std::string(": ") + std::strerror(errno) : std::string();
+        std::remove(tmp.c_str()); // a part-written temporary is no file of the run
+        throw CheckpointError("granflow::dem: writing " + tmp + " failed" + why +
+                              " (is the disk full?); " + path + " is left as it was");
+      }
   }
   sync_path(tmp, false);
   if (std::rename(tmp.c_str(), path.c_str()) != 0)
