@@ -207,8 +207,9 @@ namespace granflow
       };
       std::ostringstream out;
       out << "quantity,value,ci95\n" << std::setprecision(8);
-      out << "R_c_top," << fit.centre << ',' << ci(sc, sc2) << '\n';
-      out << "W_top," << fit.width << ',' << ci(sw, sw2) << '\n';
+      // No fit: NaN, not the fit's zero-initialised centre and width.
+      out << "R_c_top," << (fit.valid ? fit.centre : NAN) << ',' << ci(sc, sc2) << '\n';
+      out << "W_top," << (fit.valid ? fit.width : NAN) << ',' << ci(sw, sw2) << '\n';
       out << "residual_rms," << fit.residual_symmetric << ",\n";
       out << "n_points," << fit.n_points << ",\n";
       out << "surface_height," << surface << ",\n";

@@ -280,6 +280,15 @@ namespace granflow
     throw_on_all_ranks(refusal, comm_);
     if (overwrite_ || !fs::exists(file, ee))
       return;
+    // A link inside the folder to a file outside it: say so, the path shown
+    // is inside.
+    std::error_code el;
+    if (fs::is_symlink(path, el))
+      throw InputError(entry + " = " + path + " is a symbolic link to " + file.string() +
+                       ", outside Output/Directory " + dir_ +
+                       ", which exists already: granflow does not replace a file that may be "
+                       "another run's result. Remove the link, choose another file, or run with "
+                       "--overwrite to replace it");
     throw InputError(entry + " = " + path + " lies outside Output/Directory " + dir_ +
                      " and exists already: granflow does not replace a file that may be "
                      "another run's result. Choose a new file or one inside Output/Directory, "

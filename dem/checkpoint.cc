@@ -193,10 +193,20 @@ std::string checkpoint_file_to_restart(const std::string &path, unsigned int ran
     throw std::invalid_argument(
       "Particles/Restart from: " + path + " was written by a parallel run on " + ranks(written) +
       " (" + path + ".rank0 ...); restart it with mpirun -np " + std::to_string(written));
+  // A parallel run writes .rank0 ... .rank<N-1>; a serial one the file
+  // itself. One rank file alone is a parallel checkpoint missing the rest.
+  if (n_ranks > 1 && written == 1)
+    throw std::invalid_argument(
+      "Particles/Restart from: only " + path + ".rank0 of a parallel checkpoint is there; the "
+      "files of its other ranks (" + path + ".rank1 ...) are missing: copy them beside it, or "
+      "restart from a complete checkpoint");
   if (n_ranks > 1 && written != n_ranks)
     throw std::invalid_argument(
       "Particles/Restart from: " + path + " was written " +
-      (written > 0 ? "on " + ranks(written) : std::string("on one rank (no .rank<R> files)")) +
+      (written > 0 ? "on " + ranks(written) + " (" + path + ".rank0 ... .rank" +
+                       std::to_string(written - 1) + " are there; if it had more ranks, the "
+                       "next files are missing)" :
+                     std::string("on one rank (no .rank<R> files)")) +
       ", this run has " + ranks(n_ranks) + "; restart a checkpoint on as many ranks as wrote it" +
       (written == 0 ? " (without mpirun)" : ""));
   return checkpoint_path_for(path, rank, n_ranks);

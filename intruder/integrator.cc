@@ -352,10 +352,27 @@ namespace granflow::intruder
       Y                         y;
       y.x = spec.x0;
       if (!st.init(y, spec.v0))
-        throw std::invalid_argument("intruder " + std::to_string(spec.id) +
-                                    " released where the base flow '" + c.flow.name() +
-                                    "' is undefined (p < p_min, |gdot| < gdot_min or outside "
-                                    "the layer) at z = " + fmt(spec.x0.z));
+        {
+          // Say which of the conditions fails there.
+          const FlowState f = c.flow.evaluate(spec.x0);
+          std::string why;
+          if (!f.defined)
+            why = "the flow is undefined there: outside the layer, or p <= 0, or I = 0 (a "
+                  "bed at rest, mu <= mu_s, as in the plug of horizontal-gravity plane shear): "
+                  "release it where the bed flows";
+          else if (!(f.p >= s.p_min))
+            why = "the pressure p = " + fmt(f.p) + " is below p_min = " + fmt(s.p_min) +
+                  " (near the free surface: release it deeper)";
+          else if (!(f.gdot >= s.gdot_min))
+            why = "the shear rate |gdot| = " + fmt(f.gdot) + " is below gdot_min = " +
+                  fmt(s.gdot_min) + " (the bed is at rest there: release it where it flows, or "
+                                    "lower the scene's minimum shear rate)";
+          else
+            why = "the flow's fields (eta, its gradient, u) are not finite there";
+          throw std::invalid_argument("intruder " + std::to_string(spec.id) +
+                                      " released where the base flow '" + c.flow.name() +
+                                      "' is unusable, at z = " + fmt(spec.x0.z) + ": " + why);
+        }
       if (s.mode == Mode::overdamped)
         {
           const Vec3 &K = st.current().K;

@@ -275,6 +275,11 @@ elif case == "rank_count":
     refused(rc, err, two + ".rank0", "one rank's file")
     check(rc not in (-11, 139), "no segmentation fault")
     intact(before, e)
+    # One rank's file lost: named as missing, not as another rank count.
+    os.rename(two + ".rank1", two + ".rank1.away")
+    rc, err = run(chute(e, "Particles/Restart from=" + two, steps=400), False, ranks=2)
+    refused(rc, err, two + ".rank1", "missing")
+    os.rename(two + ".rank1.away", two + ".rank1")
 
 elif case == "continuum_inputs":
     # A continuum scene (couette, ~3 s): a mesh that cannot fit in memory,
@@ -514,6 +519,16 @@ elif case == "battery_two":
         refused(rc, err, path, *names)
     rc, err = run([granflow, os.path.join(scenes, "chute.prm"), "--set"], False)
     refused(rc, err, "--set needs an argument")
+    # A link in the folder to a file outside it is named as a link.
+    f = os.path.join(work, "linked")
+    os.makedirs(f)
+    outside = os.path.join(work, "outside.data")
+    with open(outside, "w") as o:
+        o.write("another run's state\n")
+    os.symlink(outside, os.path.join(f, "state.data"))
+    rc, err = run(chute(f, "Output/State file=state.data"), False)
+    refused(rc, err, "Output/State file", "symbolic link", outside)
+    check(open(outside).read() == "another run's state\n", "the linked file untouched")
     # Intruders the DPM chute cannot hold, and a split-bottom release point
     # whose sphere touches the bottom: refused before any run.
     rc, err = run(chute(d, "Intruders/Intruders=S=2,mode=tethered,k=20,z=-5"), False)

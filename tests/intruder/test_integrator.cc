@@ -517,6 +517,7 @@ TEST(Integrator, BadInputThrowsWithClearMessage)
       catch (const std::invalid_argument &e)
         {
           EXPECT_NE(std::string(e.what()).find("undefined"), std::string::npos) << e.what();
+          EXPECT_NE(std::string(e.what()).find("bed at rest"), std::string::npos) << e.what();
           throw;
         }
     },
