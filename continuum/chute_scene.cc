@@ -167,14 +167,21 @@ namespace granflow
     prm.enter_subsection("Geometry");
     // Any consistent units: those of Material (scenes/chute.prm: chute units,
     // d_b = 1, rho_p = 6/pi, g = 1).
-    prm.declare_entry("Inclination", "22", Double(0., 90.),
-                      "Slope angle theta, in (0, 90) [degrees]");
-    prm.declare_entry("Depth", "30", Double(0.),
+    // The defaults are those of the default Material and rheology (Table
+    // 6.2, SI): a steady flow needs mu_s < tan(theta) < mu_s + dmu, i.e.
+    // 9.1 to 21.8 degrees, and a layer of some 30 grains of 2.2 mm.
+    prm.declare_entry("Inclination", "20", Double(0., 90.),
+                      "Slope angle theta, in (0, 90); a steady flow needs mu_s < tan(theta) < "
+                      "mu_s + dmu of the rheology (the default law: 9.1 to 21.8 degrees) "
+                      "[degrees]");
+    prm.declare_entry("Depth", "0.066", Double(0.),
                       "Flow depth h, normal to the base, in the length unit of Material/"
-                      "Particle diameter (scenes/chute.prm: chute units, h = 30 d_b) [d_b]");
-    prm.declare_entry("Length x", "4", Double(0.),
+                      "Particle diameter (default: 30 grains of the default 2.2 mm; "
+                      "scenes/chute.prm: chute units, h = 30 d_b) [m]");
+    prm.declare_entry("Length x", "0.0088", Double(0.),
                       "Periodic length along the slope (the steady flow does not depend on it), "
-                      "in the length unit of Material/Particle diameter [d_b]");
+                      "in the length unit of Material/Particle diameter (default: 4 grains) "
+                      "[m]");
     prm.declare_entry("Cells along the slope", "1", Integer(1), "Coarse cells along x");
     prm.declare_entry("Cells over the depth", "8", Integer(1), "Coarse cells over h");
     prm.leave_subsection();
