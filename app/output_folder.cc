@@ -380,6 +380,22 @@ namespace granflow
         }
       return named;
     }
+
+    /// The entries of `dir` that belong to the run that wrote them: all but
+    /// the lock, previous_run/ and the new run's inputs.
+    std::vector<fs::path> run_entries(const fs::path &dir, const std::string &record)
+    {
+      const std::vector<fs::path> inputs = files_named_in(record, dir);
+      std::vector<fs::path>       entries;
+      for (const auto &entry : fs::directory_iterator(dir))
+        {
+          const fs::path name = entry.path().filename();
+          if (name != OutputFolder::lock_name && name != OutputFolder::previous_name &&
+              std::find(inputs.begin(), inputs.end(), entry.path()) == inputs.end())
+            entries.push_back(entry.path());
+        }
+      return entries;
+    }
   } // namespace
 
   void OutputFolder::move_previous_run()
@@ -391,21 +407,13 @@ namespace granflow
     // with it. Files the new run reads (named in its record) stay.
     const fs::path dir = fs::weakly_canonical(fs::absolute(dir_));
     const fs::path previous = dir / previous_name;
-    const std::vector<fs::path> inputs = files_named_in(record_, dir);
     fs::remove_all(previous);
     fs::create_directory(previous);
-    unsigned int n_moved = 0;
-    for (const auto &entry : fs::directory_iterator(dir))
-      {
-        const fs::path name = entry.path().filename();
-        if (name == lock_name || name == previous_name ||
-            std::find(inputs.begin(), inputs.end(), entry.path()) != inputs.end())
-          continue;
-        fs::rename(entry.path(), previous / name);
-        ++n_moved;
-      }
+    const std::vector<fs::path> moved = run_entries(dir, record_);
+    for (const auto &entry : moved)
+      fs::rename(entry, previous / entry.filename());
     moved_previous_ = true;
-    std::cerr << "granflow: --overwrite: the finished run's " << n_moved << " files moved to "
+    std::cerr << "granflow: --overwrite: the finished run's " << moved.size() << " files moved to "
               << previous.string() << "/ (an earlier one there is replaced)" << std::endl;
   }
 
@@ -439,14 +447,8 @@ namespace granflow
             // comes back.
             const fs::path dir = fs::weakly_canonical(fs::absolute(dir_));
             const fs::path previous = dir / previous_name;
-            const std::vector<fs::path> inputs = files_named_in(record_, dir);
-            for (const auto &entry : fs::directory_iterator(dir))
-              {
-                const fs::path name = entry.path().filename();
-                if (name != lock_name && name != previous_name &&
-                    std::find(inputs.begin(), inputs.end(), entry.path()) == inputs.end())
-                  fs::remove_all(entry.path());
-              }
+            for (const auto &entry : run_entries(dir, record_))
+              fs::remove_all(entry);
             for (const auto &entry : fs::directory_iterator(previous))
               {
                 const fs::path target = dir / entry.path().filename();

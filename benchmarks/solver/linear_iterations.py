@@ -189,16 +189,16 @@ def main():
     if not os.access(binary, os.X_OK):
         sys.exit(f"no granflow binary at {binary}: build first (bash setup.sh run) or pass --build")
     os.makedirs(args.out, exist_ok=True)
-    todo = cases(args.quick)
-    rows = [None] * len(todo)
+    planned = cases(args.quick)
+    rows = [None] * len(planned)
     with concurrent.futures.ThreadPoolExecutor(args.jobs) as pool:
         futures = {pool.submit(run_case, binary, args.out, c, args.timeout): i
-                   for i, c in enumerate(todo)}
+                   for i, c in enumerate(planned)}
         for n, fut in enumerate(concurrent.futures.as_completed(futures), 1):
             i = futures[fut]
             rows[i] = fut.result()
             r = rows[i]
-            print(f"[{n}/{len(todo)}] {r['model']} {r['scene']} {r['formulation']} eps {r['eps_hat']:g} "
+            print(f"[{n}/{len(planned)}] {r['model']} {r['scene']} {r['formulation']} eps {r['eps_hat']:g} "
                   f"g {r['global_refinements']}: {r['status']}, {r['wall_s']} s, DoFs {r['n_dofs']}, "
                   f"contrast {r['contrast']}, outer max {r['outer_max']}", flush=True)
     with open(os.path.join(args.out, "linear_iterations.csv"), "w", newline="") as f:
